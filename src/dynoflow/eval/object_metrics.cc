@@ -246,11 +246,12 @@ ObjectErrors ErrorsOfObject(int64_t gt_id, io::ObjectClass cls, const std::vecto
     }
     sum_sq_centre += (a.T_w_o_est.translation() - a.T_w_o_gt.translation()).squaredNorm();
     if (previous != nullptr && previous->frame + 1 == a.frame) {
-      const geometry::SE3d H_gt = a.T_w_o_gt * previous->T_w_o_gt.inverse();
-      const geometry::SE3d H_est = a.T_w_o_est * previous->T_w_o_est.inverse();
-      const geometry::SE3d E = H_est.inverse() * H_gt;
-      sum_sq_motion += E.translation().squaredNorm();
-      sum_motion_rot += E.so3().Angle();
+      const Eigen::Vector3d step_gt = a.T_w_o_gt.translation() - previous->T_w_o_gt.translation();
+      const Eigen::Vector3d step_est = a.T_w_o_est.translation() - previous->T_w_o_est.translation();
+      const geometry::SO3d turn_gt = a.T_w_o_gt.so3() * previous->T_w_o_gt.so3().inverse();
+      const geometry::SO3d turn_est = a.T_w_o_est.so3() * previous->T_w_o_est.so3().inverse();
+      sum_sq_motion += (step_est - step_gt).squaredNorm();
+      sum_motion_rot += (turn_est.inverse() * turn_gt).Angle();
       ++num_motions;
     }
     previous = &a;

@@ -11,9 +11,12 @@
 // Over time each ground-truth object is given the estimated track it was matched to in the most frames
 // (the lower id on a tie); its errors are measured over the frames where it was matched to that track:
 //   - centre ATE: RMSE of |t_w_o,est - t_w_o,gt| (m);
-//   - motion error between consecutive frames k-1, k matched to that track, with the world-frame motions
-//     H_w = T_w_o(k) T_w_o(k-1)^-1 (independent of where the body frame sits on the object):
-//     E = H_est^-1 H_gt; RMSE of |trans(E)| (m/frame) and mean angle(E) (deg/frame).
+//   - motion error (the object's RPE) between consecutive frames k-1, k matched to that track: RMSE of the
+//     error of the box centre's step, |(c_est(k) - c_est(k-1)) - (c_gt(k) - c_gt(k-1))| (m/frame), and mean
+//     angle of R_turn,est^-1 R_turn,gt with the world-frame turn R_turn = R_w_o(k) R_w_o(k-1)^-1 (deg/frame).
+//     Both are independent of where the world origin lies. (The translation of the world-frame motion
+//     H_w = T_w_o(k) T_w_o(k-1)^-1 is not: it multiplies a rotation error by the object's distance to the
+//     origin, 0.9 m per degree at 50 m.)
 //
 // Identities (IDF1) use py-motmetrics' global assignment: the ground-truth and estimated ids are matched
 // one-to-one so that the number of frames where the two objects pass the gate together (IDTP) is largest.

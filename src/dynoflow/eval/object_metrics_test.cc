@@ -141,6 +141,24 @@ TEST(ObjectMetricsTest, KnownMotionErrors) {
   EXPECT_NEAR(*spinning.centre_ate_m, 0.0, 1e-12);
 }
 
+TEST(ObjectMetricsTest, MotionErrorsDoNotDependOnTheWorldOrigin) {
+  // The object of KnownMotionErrors that spins 0.2 deg per frame too fast, now 50 m from the world origin:
+  // its centre stays put, so the error is all rotation. (The translation of H_est^-1 H_gt would read
+  // 50 m * 0.2 deg = 0.17 m per frame.)
+  std::vector<io::ObjectGtRow> gt;
+  std::vector<io::ObjectTrajectoryRow> est;
+  const Eigen::Vector3d far(30.0, 0.0, 40.0);
+  const double rate = 0.05;
+  const double extra = 0.2 / kRadToDeg;
+  for (int64_t k = 0; k < 10; ++k) {
+    gt.push_back(Gt(k, 1, Pose(far, rate * static_cast<double>(k))));
+    est.push_back(Est(k, 1, Pose(far, (rate + extra) * static_cast<double>(k))));
+  }
+  const ObjectErrors& o = ObjectWithId(ComputeObjectMetrics(gt, est), 1);
+  EXPECT_NEAR(*o.motion_rot_mean_deg, 0.2, 1e-6);
+  EXPECT_NEAR(*o.motion_trans_rmse_m, 0.0, 1e-9);
+}
+
 TEST(ObjectMetricsTest, IdSwitchAndIdf1) {
   std::vector<io::ObjectGtRow> gt;
   std::vector<io::ObjectTrajectoryRow> est;

@@ -96,7 +96,7 @@ const FrameTracks& PointTracker::Track(const cv::Mat& left, const cv::Mat& right
 
   if (!first && current_.size() > 0) {
     std::vector<Eigen::Vector2f> next(current_.size());
-    std::vector<Outcome> outcome(current_.size(), Outcome::kTracked);
+    std::vector<FollowOutcome> outcome(current_.size(), FollowOutcome::kTracked);
     if (flow_mode) {
       TrackFlow(left, flow_fw, flow_bw, next, outcome);
     } else {
@@ -105,16 +105,16 @@ const FrameTracks& PointTracker::Track(const cv::Mat& left, const cv::Mat& right
     size_t kept = 0;
     for (size_t i = 0; i < current_.size(); ++i) {
       switch (outcome[i]) {
-        case Outcome::kTracked:
+        case FollowOutcome::kTracked:
           current_.ids[kept] = current_.ids[i];
           current_.uv[kept] = next[i];
           current_.ages[kept] = current_.ages[i] + 1;
           stereo_offsets[kept] = stereo_offsets[i];
           ++kept;
           continue;
-        case Outcome::kLost: ++stats_.lost; break;
-        case Outcome::kRejectedFb: ++stats_.rejected_fb; break;
-        case Outcome::kRejectedRefine: ++stats_.rejected_refine; break;
+        case FollowOutcome::kLost: ++stats_.lost; break;
+        case FollowOutcome::kRejectedFb: ++stats_.rejected_fb; break;
+        case FollowOutcome::kRejectedRefine: ++stats_.rejected_refine; break;
       }
       ++ended_tracks_;
       ended_length_sum_ += current_.ages[i];
@@ -154,7 +154,7 @@ bool PointTracker::InsideBorder(const Eigen::Vector2f& uv) const {
   return uv.x() >= b && uv.y() >= b && uv.x() <= left_.width - 1 - b && uv.y() <= left_.height - 1 - b;
 }
 
-void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<Outcome>& outcome) const {
+void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const {
   const cv::Size window(options_.klt_window, options_.klt_window);
   const int max_level = options_.klt_levels - 1;
   const cv::TermCriteria criteria = KltCriteria(options_);
@@ -170,7 +170,7 @@ void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<Outc
   for (size_t i = 0; i < from.size(); ++i) {
     next[i] = ToEigen(to[i]);
     if (!status[i] || !InsideBorder(next[i])) {
-      outcome[i] = Outcome::kLost;
+      outcome[i] = FollowOutcome::kLost;
     } else {
       alive.push_back(i);
       alive_to.push_back(to[i]);
@@ -182,67 +182,67 @@ void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<Outc
   for (size_t k = 0; k < alive.size(); ++k) {
     const size_t i = alive[k];
     if (!back_status[k] || (ToEigen(back[k]) - current_.uv[i]).norm() > options_.fb_threshold_px) {
-      outcome[i] = Outcome::kRejectedFb;
+      outcome[i] = FollowOutcome::kRejectedFb;
     }
   }
 }
 
-void PointTracker::TrackFlow(const cv::Mat& left, const cv::Mat& flow_fw, const cv::Mat& flow_bw,
-                             std::vector<Eigen::Vector2f>& next, std::vector<Outcome>& outcome) const {
-  const bool refine = options_.mode == TemporalMode::kFlowWarpRefine;
+FollowResult FollowFlow(const cv::Mat& prev, const cv::Mat& cur, const Eigen::Vector2f& p, const cv::Mat& flow_fw,
+                        const cv::Mat& flow_bw, const PointTrackerOptions& options) {
+  const float b = static_cast<float>(options.border);
+  auto inside = [&](const Eigen::Vector2f& uv) {
+    return uv.x() >= b && uv.y() >= b && uv.x() <= cur.cols - 1 - b && uv.y() <= cur.rows - 1 - b;
+  };
+  const bool refine = options.mode == TemporalMode::kFlowWarpRefine;
   PatchAlignmentOptions align;
-  align.max_iterations = options_.refine_iterations;
-  align.max_rms_residual = static_cast<float>(options_.refine_max_residual);
+  align.max_iterations = options.refine_iterations;
+  align.max_rms_residual = static_cast<float>(options.refine_max_residual);
   // A patch is only trusted to move by about its own size from the flow's guess.
-  align.max_shift_px = static_cast<float>(options_.patch_radius);
+  align.max_shift_px = static_cast<float>(options.patch_radius);
 
+  FollowResult r;
+  const std::optional<Eigen::Vector2f> fw = LookupFlow(flow_fw, p, options.lookup);
+  if (!fw || !inside(p + *fw)) return r;  // kLost
+  Eigen::Vector2f q = p + *fw;
+  float angle = 0.0f;
+  if (refine) {
+    const std::optional<LssdPatch> patch = LssdPatch::Create(prev, p, options.patch_radius);
+    const PatchAlignmentResult result = patch ? patch->Align(cur, PatchPose{q, 0.0f}, align) : PatchAlignmentResult();
+    if (!result.converged) {
+      r.outcome = FollowOutcome::kRejectedRefine;
+      return r;
+    }
+    q = result.pose.centre;
+    angle = result.pose.angle;
+    if (!inside(q)) return r;  // kLost
+  }
+  r.uv = q;
+  r.outcome = FollowOutcome::kRejectedFb;
+
+  // The backward guess: the backward flow, or the point's previous position itself.
+  Eigen::Vector2f back = p;
+  if (options.backward_flow) {
+    const std::optional<Eigen::Vector2f> bw = LookupFlow(flow_bw, q, options.lookup);
+    if (!bw) return r;
+    back = q + *bw;
+  }
+  if (refine) {
+    const std::optional<LssdPatch> patch = LssdPatch::Create(cur, q, options.patch_radius);
+    const PatchAlignmentResult result =
+        patch ? patch->Align(prev, PatchPose{back, -angle}, align) : PatchAlignmentResult();
+    if (!result.converged) return r;
+    back = result.pose.centre;
+  }
+  if ((back - p).norm() <= options.fb_threshold_px) r.outcome = FollowOutcome::kTracked;
+  return r;
+}
+
+void PointTracker::TrackFlow(const cv::Mat& left, const cv::Mat& flow_fw, const cv::Mat& flow_bw,
+                             std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const {
   for (size_t i = 0; i < current_.size(); ++i) {
-    const Eigen::Vector2f& p = current_.uv[i];
-    const std::optional<Eigen::Vector2f> fw = LookupFlow(flow_fw, p, options_.lookup);
-    if (!fw || !InsideBorder(p + *fw)) {
-      outcome[i] = Outcome::kLost;
-      continue;
-    }
-    Eigen::Vector2f q = p + *fw;
-    float angle = 0.0f;
-    if (refine) {
-      const std::optional<LssdPatch> patch = LssdPatch::Create(prev_left_, p, options_.patch_radius);
-      const PatchAlignmentResult result =
-          patch ? patch->Align(left, PatchPose{q, 0.0f}, align) : PatchAlignmentResult();
-      if (!result.converged) {
-        outcome[i] = Outcome::kRejectedRefine;
-        continue;
-      }
-      q = result.pose.centre;
-      angle = result.pose.angle;
-      if (!InsideBorder(q)) {
-        outcome[i] = Outcome::kLost;
-        continue;
-      }
-    }
-    next[i] = q;
-
-    // The backward guess: the backward flow, or the track's previous position itself.
-    Eigen::Vector2f back = p;
-    if (options_.backward_flow) {
-      const std::optional<Eigen::Vector2f> bw = LookupFlow(flow_bw, q, options_.lookup);
-      if (!bw) {
-        outcome[i] = Outcome::kRejectedFb;
-        continue;
-      }
-      back = q + *bw;
-    }
-    if (refine) {
-      const std::optional<LssdPatch> patch = LssdPatch::Create(left, q, options_.patch_radius);
-      const PatchAlignmentResult result =
-          patch ? patch->Align(prev_left_, PatchPose{back, -angle}, align) : PatchAlignmentResult();
-      if (!result.converged) {
-        outcome[i] = Outcome::kRejectedFb;
-        continue;
-      }
-      back = result.pose.centre;
-    }
-    if ((back - p).norm() > options_.fb_threshold_px) outcome[i] = Outcome::kRejectedFb;
+    const FollowResult r = FollowFlow(prev_left_, left, current_.uv[i], flow_fw, flow_bw, options_);
+    next[i] = r.uv;
+    outcome[i] = r.outcome;
   }
 }
 

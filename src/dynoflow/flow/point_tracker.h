@@ -80,6 +80,18 @@ struct TrackerStats {
   int rejected_epipolar = 0;  // right-image matches dropped by the epipolar (and disparity) check
 };
 
+// One point p of the previous image followed into the current one along the dense flow, as the tracker's
+// flow modes do (options.mode kFlowWarp or kFlowWarpRefine, with its patch and forward-backward settings,
+// options.border kept free): prev and cur are grey 8-bit, flow_fw previous -> current, flow_bw current ->
+// previous (only read with options.backward_flow).
+enum class FollowOutcome { kTracked, kLost, kRejectedFb, kRejectedRefine };
+struct FollowResult {
+  FollowOutcome outcome = FollowOutcome::kLost;
+  Eigen::Vector2f uv = Eigen::Vector2f::Zero();  // in the current image (kTracked and kRejectedFb)
+};
+FollowResult FollowFlow(const cv::Mat& prev, const cv::Mat& cur, const Eigen::Vector2f& p, const cv::Mat& flow_fw,
+                        const cv::Mat& flow_bw, const PointTrackerOptions& options);
+
 class PointTracker {
  public:
   // `rig` is required when options.stereo (its left camera must have the size of `left`); `left` gives the
@@ -106,12 +118,10 @@ class PointTracker {
   double MeanTrackLength() const;
 
  private:
-  enum class Outcome { kTracked, kLost, kRejectedFb, kRejectedRefine };
-
   // Next-frame positions of the current tracks and why the others end.
-  void TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<Outcome>& outcome) const;
+  void TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const;
   void TrackFlow(const cv::Mat& left, const cv::Mat& flow_fw, const cv::Mat& flow_bw,
-                 std::vector<Eigen::Vector2f>& next, std::vector<Outcome>& outcome) const;
+                 std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const;
   // New tracks in the cells without one.
   void Seed(const cv::Mat& left, const cv::Mat& flow_fw, const cv::Mat& flow_bw);
   // Right-image matches of all tracks; `offsets` (right minus left, from the previous frame) seed KLT, for

@@ -240,6 +240,29 @@ TEST(PointTrackerTest, RefinementCorrectsASlightlyWrongFlow) {
   }
 }
 
+// FollowFlow alone (the object stage follows instance pixels with it): a slightly wrong flow is refined,
+// a backward flow that leads 6 px away (beyond the reach of the backward patch) is rejected, and a point pushed to the border is lost.
+TEST(FollowFlowTest, RefinesRejectsInconsistentAndLosesAtTheBorder) {
+  const cv::Size size(320, 240);
+  const cv::Mat texture = test::RandomTexture(size.width, size.height, 7);
+  const Eigen::Vector2f t(1.8125f, 0.65625f);
+  const cv::Mat prev = test::ToGrey8(texture), cur = test::ToGrey8(test::Shift(texture, t));
+  const cv::Mat fw = test::ConstantFlow(size, t + Eigen::Vector2f(0.6f, -0.4f));
+  const cv::Mat bw = test::ConstantFlow(size, -t);
+  PointTrackerOptions options;
+  const Eigen::Vector2f p(150.0f, 110.0f);
+
+  const FollowResult tracked = FollowFlow(prev, cur, p, fw, bw, options);
+  EXPECT_EQ(tracked.outcome, FollowOutcome::kTracked);
+  EXPECT_LT((tracked.uv - (p + t)).norm(), 0.1f);
+
+  const FollowResult inconsistent = FollowFlow(prev, cur, p, fw, test::ConstantFlow(size, -t + Eigen::Vector2f(6.0f, 0.0f)), options);
+  EXPECT_EQ(inconsistent.outcome, FollowOutcome::kRejectedFb);
+
+  const FollowResult lost = FollowFlow(prev, cur, Eigen::Vector2f(static_cast<float>(size.width - options.border - 2), 110.0f), fw, bw, options);
+  EXPECT_EQ(lost.outcome, FollowOutcome::kLost);
+}
+
 TEST(PointTrackerTest, ForwardBackwardCheckRejectsCorruptedFlow) {
   const cv::Size size(320, 240);
   const cv::Mat texture = test::RandomTexture(size.width, size.height, 5);

@@ -240,7 +240,7 @@ Pipeline::Pipeline(const io::SequenceInfo& info, const PipelineOptions& options)
   detector.detections_path = options.detections;
   if (info.dataset_type == "kitti_tracking") detector.frame_key = perception::FrameKey::kKittiFrameNumber;
   masks_ = CreateMaskSource(options.masks, detector, options.class_agnostic, options.static_instances, info, mode);
-  if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode);
+  if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker);
 }
 
 Pipeline::~Pipeline() = default;
@@ -268,7 +268,8 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
         frame, {r.T_w_c, r.pose_valid, frontend_->LastFlow(), frontend_->LastBackwardFlow()}, timings_);
   if (objects_ && r.pose_valid) {
     const std::vector<tracking::ObjectEstimate> objects = objects_->Process(
-        frame, instances.mask, instances.classes, r.T_w_c, frontend_->LastTracks(), timings_);
+        frame, instances.mask, instances.classes, r.T_w_c, frontend_->LastTracks(), frontend_->LastFlow(),
+        frontend_->LastBackwardFlow(), timings_);
     r.num_objects = static_cast<int>(std::count_if(objects.begin(), objects.end(),
                                                    [](const tracking::ObjectEstimate& o) { return o.confirmed; }));
   }

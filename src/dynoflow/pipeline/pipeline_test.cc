@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dynoflow/common/error.h"
+#include "dynoflow/eval/object_metrics.h"
 #include "dynoflow/eval/trajectory_metrics.h"
 #include "dynoflow/io/json_io.h"
 #include "dynoflow/io/kitti_labels.h"
@@ -153,6 +154,15 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
 
   const std::vector<io::ObjectTrajectoryRow> rows = io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv");
   EXPECT_GT(rows.size(), 20u);
+  // The people's motion per frame (measured 0.008 m and 0.39 deg per frame; before the instance pixels were
+  // followed and implausible turns gated, 0.013 m and 0.81 deg).
+  const eval::ObjectMetrics m = eval::ComputeObjectMetrics(
+      objects, rows, {}, camera->S_gt_est);
+  ASSERT_TRUE(m.median_motion_trans_rmse_m && m.median_motion_rot_mean_deg);
+  EXPECT_LT(*m.median_motion_trans_rmse_m, 0.02);
+  EXPECT_LT(*m.median_motion_rot_mean_deg, 0.6);
+  testing::Test::RecordProperty("object_motion_m", std::to_string(*m.median_motion_trans_rmse_m));
+  testing::Test::RecordProperty("object_motion_deg", std::to_string(*m.median_motion_rot_mean_deg));
   EXPECT_FALSE(io::ParseKittiLabels(run.out_dir / "objects.txt").empty());
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
   EXPECT_EQ(summary["counts"]["static_map_points"].get<size_t>(), map.size());

@@ -88,6 +88,12 @@ Status ObjectEstimatorOptions::Validate() const {
     return Status::Error("icp_min_inlier_ratio must be in [0, 1]");
   }
   if (max_lost_frames < 0) return Status::Error("max_lost_frames must be >= 0");
+  if (!(motion_gate_chi2 >= 0.0)) return Status::Error("motion_gate_chi2 must be >= 0");
+  if (gate_after_frames < 1) return Status::Error("gate_after_frames must be >= 1");
+  if (gate_reset_frames < 0) return Status::Error("gate_reset_frames must be >= 0");
+  if (!(max_turn_rate_rad_s > 0.0) || !(max_vehicle_turn_rate_rad_s > 0.0)) {
+    return Status::Error("max_turn_rate_rad_s and max_vehicle_turn_rate_rad_s must be > 0");
+  }
   if (!(voxel_size_m > 0)) return Status::Error("voxel_size_m must be > 0");
   if (max_model_points < cuboid.min_points) return Status::Error("max_model_points must be >= cuboid.min_points");
   if (up_w && !(std::abs(up_w->norm() - 1.0) < 1e-6)) return Status::Error("up_w must be a unit vector");
@@ -528,13 +534,37 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
           if (track.lost_frames == 0) H_w = *T_w_b_new * track.T_w_b.inverse();
         }
       }
+      bool restart_filter = false;
+      if (T_w_b_new) {
+        const double dt = NsToSeconds(frame.t_ns - prev_t_ns_) * (1 + track.lost_frames);
+        const bool vehicle = track.cls == io::ObjectClass::kCar || track.cls == io::ObjectClass::kVan ||
+                             track.cls == io::ObjectClass::kTruck || track.cls == io::ObjectClass::kBus ||
+                             track.cls == io::ObjectClass::kTram;
+        const double max_rate = vehicle ? options_.max_vehicle_turn_rate_rad_s : options_.max_turn_rate_rad_s;
+        if ((track.T_w_b.so3().inverse() * T_w_b_new->so3()).Angle() > max_rate * dt) {
+          T_w_b_new.reset();
+        } else if (options_.motion_gate_chi2 > 0.0 && track.frames_measured >= options_.gate_after_frames &&
+                   track.filter.InnovationChi2(*T_w_b_new, frame.t_ns) > options_.motion_gate_chi2) {
+          if (++track.gate_rejections <= options_.gate_reset_frames) {
+            T_w_b_new.reset();
+          } else {
+            restart_filter = true;
+          }
+        }
+      }
+      if (T_w_b_new && !restart_filter) track.gate_rejections = 0;
       if (T_w_b_new) {
         track.displacement_b += (track.T_w_b.inverse() * *T_w_b_new).translation();
         track.T_w_b = *T_w_b_new;
         AddToModel(track, p_c, frame.T_w_c);
         ++track.frames_measured;
         track.lost_frames = 0;
-        track.filter.Update(track.T_w_b, frame.t_ns);
+        if (restart_filter) {
+          track.filter.Initialize(track.T_w_b, frame.t_ns);
+          track.gate_rejections = 0;
+        } else {
+          track.filter.Update(track.T_w_b, frame.t_ns);
+        }
         UpdateBox(track, frame.T_w_c);
       } else {
         // Seen, but neither tracked nor aligned to its model: predicted like a lost object (below).

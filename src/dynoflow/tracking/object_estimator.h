@@ -21,7 +21,8 @@
 //      size prior (ClassSizePrior) on the side away from the camera. The box orientation is fixed when the
 //      object is confirmed; afterwards the box centre moves by at most max_centre_shift_m per frame so that
 //      box refinements do not look like motion;
-//   5. ObjectMotionFilter on the body pose gives the velocities (and optionally the smoothed pose).
+//   5. ObjectMotionFilter on the body pose gives the velocities (and optionally the smoothed pose); a
+//      measurement far outside its prediction (motion_gate_chi2) is rejected.
 // Static (parked) objects get H_w = identity up to noise. Deterministic for given options and inputs.
 
 #include <array>
@@ -111,6 +112,20 @@ struct ObjectEstimatorOptions {
 
   // Velocities and smoothing.
   ObjectMotionFilterOptions filter;
+  // Gates on a measured pose (tracked or re-found): small, distant objects give ICP and RANSAC too few
+  // points to fix a rotation, and an accepted 60-degree jump becomes a spin through the velocity.
+  //  - a turn faster than max_turn_rate_rad_s (vehicles: max_vehicle_turn_rate_rad_s, about the yaw rate of
+  //    a car turning on full lock at walking speed) since the previous pose is always rejected;
+  //  - once the filter has seen gate_after_frames measurements, a pose whose innovation against the
+  //    filter's prediction exceeds motion_gate_chi2 (6 dof; 22.46 = 99.9 %; 0 = off) is rejected, unless
+  //    the previous gate_reset_frames measurements were rejected too: then the motion changed (a person
+  //    stops turning) and the filter restarts at the measurement.
+  // A rejected pose leaves the object predicted.
+  double max_turn_rate_rad_s = 3.14;
+  double max_vehicle_turn_rate_rad_s = 1.0;
+  double motion_gate_chi2 = 22.46;
+  int gate_after_frames = 3;
+  int gate_reset_frames = 1;
   bool smooth_pose = false;  // output the filtered pose instead of the measured one
 
   Status Validate() const;
@@ -183,6 +198,7 @@ class ObjectEstimator {
     ObjectMotionFilter filter;
     int frames_measured = 0;
     int lost_frames = 0;
+    int gate_rejections = 0;  // consecutive measurements rejected by the innovation gate
     std::optional<geometry::SE3d> last_T_w_o;  // output pose of the previous frame
   };
 

@@ -179,6 +179,37 @@ TEST(ObjectEstimatorTest, BoxMovedByKnownMotionGivesThatMotion) {
   }
 }
 
+// A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
+// finds on the few points of a distant car) is predicted, not tracked; a person may turn that fast.
+TEST(ObjectEstimatorTest, ImplausibleTurnOfAVehicleIsRejected) {
+  const BoxScene scene;
+  const SE3d T_w_c = SE3d();
+  const SE3d T_w_o0 = Yaw(0.5, Vector3d(1.0, 0.5, 10.0));
+  const SE3d T_w_o1 = T_w_o0 * Yaw(M_PI / 3.0, Vector3d::Zero());
+  const ObjectFrameInput f0 = scene.Render(0, T_w_c, T_w_o0);
+  ObjectFrameInput f1 = scene.Render(kDt, T_w_c, T_w_o1, &T_w_c, &T_w_o0);
+  for (const io::ObjectClass cls : {io::ObjectClass::kCar, io::ObjectClass::kPedestrian}) {
+    SCOPED_TRACE(io::ToString(cls));
+    ObjectFrameInput in0 = f0, in1 = f1;
+    in0.classes[ObjectId(kId)] = in1.classes[ObjectId(kId)] = cls;
+    ObjectEstimatorOptions options = BoxOptions();
+    options.max_turn_rate_rad_s = 12.0;  // a person: 1.2 rad in 0.1 s passes
+    ObjectEstimator estimator(scene.camera, options);
+    const auto e0 = estimator.Process(in0);
+    ASSERT_EQ(e0.size(), 1u);
+    const auto e1 = estimator.Process(in1);
+    ASSERT_EQ(e1.size(), 1u);
+    if (cls == io::ObjectClass::kCar) {
+      EXPECT_EQ(e1[0].observation, ObjectObservation::kPredicted);
+      EXPECT_LT(AngleDeg(e1[0].state.T_w_o * e0[0].state.T_w_o.inverse()), 1e-6);  // at rest so far
+    } else {
+      EXPECT_EQ(e1[0].observation, ObjectObservation::kTracked);
+      ASSERT_TRUE(e1[0].H_w.has_value());
+      EXPECT_NEAR(AngleDeg(*e1[0].H_w), 60.0, 0.5);
+    }
+  }
+}
+
 // Mask bleeding: a mask grown by 3 px onto the wall behind (20 m further) gives the same points and box as
 // the exact mask, and without the depth band the box would swell.
 TEST(ObjectEstimatorTest, MaskBleedingOntoBackgroundIsRejected) {

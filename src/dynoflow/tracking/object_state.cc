@@ -80,11 +80,25 @@ void ObjectMotionFilter::Predict(TimeNs t_ns) {
   t_ns_ = t_ns;
 }
 
-void ObjectMotionFilter::Update(const SE3d& T_w_o_measured, TimeNs t_ns) {
+Matrix6d ObjectMotionFilter::MeasurementCovariance() const {
   Vector6d sigma;
   const double sp = options_.pose_sigma_m, sr = options_.pose_sigma_rad;
   sigma << sp, sp, sp, sr, sr, sr;
-  Update(T_w_o_measured, t_ns, sigma.cwiseProduct(sigma).asDiagonal());
+  return sigma.cwiseProduct(sigma).asDiagonal();
+}
+
+void ObjectMotionFilter::Update(const SE3d& T_w_o_measured, TimeNs t_ns) {
+  Update(T_w_o_measured, t_ns, MeasurementCovariance());
+}
+
+double ObjectMotionFilter::InnovationChi2(const SE3d& T_w_o_measured, TimeNs t_ns) const {
+  if (!initialized_) return 0.0;
+  ObjectMotionFilter predicted = *this;
+  predicted.Predict(t_ns);
+  const Vector6d r = (predicted.T_w_o_.inverse() * T_w_o_measured).Log();
+  const Matrix6d H = geometry::SE3LeftJacobianInverse<double>(r);
+  const Matrix6d S = H * predicted.P_.topLeftCorner<6, 6>() * H.transpose() + MeasurementCovariance();
+  return r.dot(S.ldlt().solve(r));
 }
 
 void ObjectMotionFilter::Update(const SE3d& T_w_o_measured, TimeNs t_ns, const Matrix6d& covariance) {

@@ -69,6 +69,10 @@ class ObjectMotionFilter {
   void Update(const geometry::SE3d& T_w_o_measured, TimeNs t_ns, const Matrix6d& covariance);
   // The pose at t >= the filter's time, without changing the filter.
   geometry::SE3d PredictPose(TimeNs t_ns) const;
+  // Squared Mahalanobis norm of a measured pose at t against the prediction (chi-square with 6 dof for a
+  // measurement that fits the model; the options' measurement noise), without changing the filter. 0 before
+  // Initialize.
+  double InnovationChi2(const geometry::SE3d& T_w_o_measured, TimeNs t_ns) const;
 
   TimeNs t_ns() const { return t_ns_; }
   const geometry::SE3d& T_w_o() const { return T_w_o_; }
@@ -80,6 +84,8 @@ class ObjectMotionFilter {
   void WriteTo(ObjectState* state) const;
 
  private:
+  Matrix6d MeasurementCovariance() const;  // of the options' pose sigmas
+
   ObjectMotionFilterOptions options_;
   bool initialized_ = false;
   TimeNs t_ns_ = 0;

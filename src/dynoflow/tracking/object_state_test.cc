@@ -101,6 +101,20 @@ TEST(ObjectStateTest, FilterReducesPoseNoiseAndGivesVelocity) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix12d>(filter.covariance()).eigenvalues().minCoeff(), 0.0);
 }
 
+// The innovation of a pose on the constant-velocity prediction is small; a 60-degree jump is far outside
+// the 99.9 % gate of the estimator (22.46), and asking does not change the filter.
+TEST(ObjectStateTest, InnovationOfAJumpIsLargeAndOfThePredictionSmall) {
+  ObjectMotionFilter filter;
+  EXPECT_EQ(filter.InnovationChi2(CirclePose(0), 0), 0.0);
+  for (int k = 0; k < 10; ++k) filter.Update(CirclePose(k), k * kDt);
+  const Matrix12d P = filter.covariance();
+  EXPECT_LT(filter.InnovationChi2(CirclePose(10), 10 * kDt), 1.0);
+  const SE3d jump = CirclePose(10) * SE3d::Exp((Vector6d() << 0, 0, 0, 0, M_PI / 3, 0).finished());
+  EXPECT_GT(filter.InnovationChi2(jump, 10 * kDt), 100.0);
+  EXPECT_EQ(filter.t_ns(), 9 * kDt);
+  EXPECT_EQ((filter.covariance() - P).norm(), 0.0);
+}
+
 TEST(ObjectStateTest, OptionsValidate) {
   EXPECT_TRUE(ObjectMotionFilterOptions{}.Validate().ok());
   ObjectMotionFilterOptions bad;
