@@ -163,9 +163,12 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
     if (!dynamic_mask.empty()) result.num_dynamic = DropDynamic(dynamic_mask, measurements);
   }
 
+  std::vector<int64_t> estimate_inlier_tracks;
+  bool first_frame = false;
   if (mode_ == OdometryMode::kMono && !initialized_) {
     TryInitializeMono(frame, measurements, result, timings);
   } else if (!initialized_) {
+    first_frame = true;
     // The first frame defines the world.
     CreateMetricLandmarks(measurements, SE3d());
     window_.push_back(MakeKeyframe(frame.id, SE3d(), measurements));
@@ -183,6 +186,7 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
     result.num_correspondences = estimate.correspondences;
     result.pnp_inliers = estimate.pnp_inliers;
     result.inliers = estimate.inliers;
+    estimate_inlier_tracks = estimate.inlier_tracks;
     ++frames_since_keyframe_;
     if (DecideKeyframe(measurements, estimate)) {
       if (mode_ != OdometryMode::kMono) {
@@ -197,6 +201,16 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
       PruneLandmarks(measurements);
     }
     FinishFrame(result.T_w_c);
+  }
+
+  if (result.valid) {
+    // The first frame rests on every landmark it created; later frames on their motion-only BA's inliers.
+    std::unordered_set<int64_t> inliers(estimate_inlier_tracks.begin(), estimate_inlier_tracks.end());
+    for (const Measurement& m : measurements) {
+      const auto it = landmarks_.find(m.track);
+      if (it == landmarks_.end() || (!first_frame && !inliers.contains(m.track))) continue;
+      result.static_observations.push_back({it->second.id, it->second.p_w, m.obs});
+    }
   }
 
   prev_left_ = left.clone();
@@ -231,6 +245,11 @@ std::vector<VisualOdometry::Measurement> VisualOdometry::Measure(const flow::Fra
     }
   }
   return measurements;
+}
+
+optimization::CameraModel VisualOdometry::Model() const {
+  const bool offset = model_.kind == optimization::CameraModel::Kind::kRectifiedStereo && stereo_cx_offset_px_ != 0.0;
+  return offset ? model_.WithRightCxOffset(stereo_cx_offset_px_) : model_;
 }
 
 std::vector<std::pair<LandmarkId, Eigen::Vector3d>> VisualOdometry::Landmarks() const {

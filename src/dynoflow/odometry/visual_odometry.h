@@ -28,6 +28,14 @@
 
 namespace dynoflow::odometry {
 
+// A static landmark as the pose of a frame measured it: its id, world position after the frame and the
+// frame's observation of it (undistorted; stereo or virtual-stereo right u when the mode has depth).
+struct StaticObservation {
+  LandmarkId landmark;
+  Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
+  optimization::Observation obs;
+};
+
 struct OdometryResult {
   FrameId id;
   TimeNs t_ns = 0;
@@ -56,6 +64,9 @@ struct OdometryResult {
   cv::Mat flow_bw;
   // This frame's point tracks (ids, left positions, stereo matches), masked ones included.
   flow::FrameTracks tracks;
+  // The landmarks this frame's pose rests on: the inliers of its motion-only BA (the first frame: every
+  // landmark it created); empty when the pose is not valid.
+  std::vector<StaticObservation> static_observations;
   // This frame's stages (ms): flow, tracking, measurements, pnp, motion_ba, keyframe (landmark creation),
   // window_ba, mono_init and total; a stage that did not run this frame is absent.
   TimingStats timings;
@@ -77,6 +88,9 @@ class VisualOdometry {
   // stereo mode with a rectified rig.
   bool EstimatesStereoCxOffset() const { return estimate_cx_offset_; }
   double StereoCxOffset() const { return stereo_cx_offset_px_; }
+  // How the optimiser sees a frame (stereo, RGB-D as virtual stereo, or monocular), with the current
+  // right-cx offset applied when it is estimated.
+  optimization::CameraModel Model() const;
   const OdometryOptions& options() const { return options_; }
   const TimingStats& Timings() const { return timings_; }  // every frame so far
   double MeanTrackLength() const { return tracker_.MeanTrackLength(); }

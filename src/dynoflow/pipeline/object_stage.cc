@@ -1,12 +1,15 @@
 #include "dynoflow/pipeline/object_stage.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <opencv2/imgproc.hpp>
 
 #include "dynoflow/flow/dense_flow.h"
+#include "dynoflow/perception/motion_segmentation.h"
 
 #include "dynoflow/tracking/cuboid.h"
 #include "dynoflow/tracking/track_output.h"
@@ -18,8 +21,12 @@ namespace {
 constexpr double kStereoDisparitySigmaPx = 0.5;
 constexpr double kFlowSigmaPx = 0.5;
 constexpr double kRgbdNoisePerM = 1.425e-3;  // Kinect-like structured light, sigma_z = k z^2
-// Instance pixels followed per instance and frame (RANSAC and the refinement cost grow with them).
-constexpr int kMaxFollowedPixels = 400;
+// Instance points per instance (RANSAC and the refinement cost grow with them), and of those, the oldest
+// ones in the backend's window bundle adjustment.
+constexpr int kMaxInstancePoints = 400;
+constexpr int kMaxBackendPoints = 100;
+// Depth at sub-pixel positions: no interpolation across larger relative steps (perception::InterpolateDepth).
+constexpr double kMaxDepthStepRel = 0.05;
 
 tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, odometry::OdometryMode mode) {
   tracking::ObjectEstimatorOptions options;
@@ -35,89 +42,184 @@ tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, 
 }  // namespace
 
 ObjectStage::ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mode,
-                         const flow::PointTrackerOptions& tracker)
-    : info_(info), follow_(tracker), depth_(info, mode) {
+                         const flow::PointTrackerOptions& tracker, const ObjectBackendOptions& backend)
+    : info_(info), mode_(mode), follow_(tracker), backend_options_(backend), depth_(info, mode) {
   follow_.mode = flow::TemporalMode::kFlowWarpRefine;
   if (enabled()) estimator_.emplace(info.left, EstimatorOptions(info, mode));
+  if (enabled() && backend.enabled) backend_.emplace(backend);
 }
 
-std::vector<tracking::PixelTrack> ObjectStage::FollowInstancePixels(const cv::Mat& grey, const cv::Mat& flow_fw,
-                                                                    const cv::Mat& flow_bw) const {
-  std::vector<tracking::PixelTrack> tracks;
-  if (prev_mask_.empty() || flow_fw.empty()) return tracks;
-  flow::PointTrackerOptions follow = follow_;
-  follow.backward_flow = follow.backward_flow && !flow_bw.empty();
-  // Interior pixels: the whole patch around them lies on the same instance (min = max over the square).
+cv::Mat ObjectStage::InteriorIds(const cv::Mat& mask) const {
+  // The whole patch around an interior pixel lies on the same instance (min = max over the square).
   cv::Mat ids, lo, hi;
-  prev_mask_.convertTo(ids, CV_32F);
-  const cv::Mat square = cv::Mat::ones(2 * follow.patch_radius + 1, 2 * follow.patch_radius + 1, CV_8U);
+  mask.convertTo(ids, CV_32F);
+  const cv::Mat square = cv::Mat::ones(2 * follow_.patch_radius + 1, 2 * follow_.patch_radius + 1, CV_8U);
   cv::erode(ids, lo, square);
   cv::dilate(ids, hi, square);
-  std::map<int, int> interior;
-  for (int y = 0; y < ids.rows; ++y) {
-    for (int x = 0; x < ids.cols; ++x) {
-      const int id = prev_mask_.at<int>(y, x);
-      if (id > 0 && lo.at<float>(y, x) == hi.at<float>(y, x)) ++interior[id];
+  cv::Mat interior(mask.size(), CV_32S, cv::Scalar(0));
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) {
+      const int id = mask.at<int>(y, x);
+      if (id > 0 && lo.at<float>(y, x) == hi.at<float>(y, x)) interior.at<int>(y, x) = id;
+    }
+  }
+  return interior;
+}
+
+void ObjectStage::SeedInstancePoints(const cv::Mat& interior) {
+  std::map<int, int> count;
+  for (int y = 0; y < interior.rows; ++y) {
+    for (int x = 0; x < interior.cols; ++x) {
+      if (const int id = interior.at<int>(y, x)) ++count[id];
     }
   }
   std::map<int, int> step;
-  for (const auto& [id, count] : interior) {
-    step[id] = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(count) / kMaxFollowedPixels))));
+  for (const auto& [id, n] : count) {
+    step[id] = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n) / kMaxInstancePoints))));
   }
-  for (int y = 0; y < ids.rows; ++y) {
-    for (int x = 0; x < ids.cols; ++x) {
-      const int id = prev_mask_.at<int>(y, x);
-      if (id <= 0 || lo.at<float>(y, x) != hi.at<float>(y, x)) continue;
+  std::set<std::array<int, 3>> occupied;  // (instance, cell x, cell y)
+  for (const InstancePoint& p : points_) {
+    const auto s = step.find(p.object);
+    if (s == step.end()) continue;
+    occupied.insert({p.object, static_cast<int>(p.uv.x()) / s->second, static_cast<int>(p.uv.y()) / s->second});
+  }
+  for (int y = 0; y < interior.rows; ++y) {
+    for (int x = 0; x < interior.cols; ++x) {
+      const int id = interior.at<int>(y, x);
+      if (id == 0) continue;
       const int s = step.at(id);
-      if (x % s != 0 || y % s != 0) continue;
-      const Eigen::Vector2f p(static_cast<float>(x), static_cast<float>(y));
-      const flow::FollowResult r = flow::FollowFlow(prev_grey_, grey, p, flow_fw, flow_bw, follow);
-      if (r.outcome == flow::FollowOutcome::kTracked) {
-        tracks.push_back({TrackId(0), p.cast<double>(), r.uv.cast<double>()});
-      }
+      if (x % s != 0 || y % s != 0 || !occupied.insert({id, x / s, y / s}).second) continue;
+      points_.push_back({next_point_id_++, id, Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y))});
     }
   }
+}
+
+std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat& grey, const cv::Mat& mask,
+                                                                   const cv::Mat& flow_fw, const cv::Mat& flow_bw) {
+  const cv::Mat interior = InteriorIds(mask);
+  std::vector<tracking::PixelTrack> tracks;
+  std::vector<InstancePoint> kept;
+  if (!flow_fw.empty() && !prev_grey_.empty() && !prev_interior_.empty()) {
+    // New points in the previous frame's empty cells first, so that every cell has a correspondence now.
+    // Without the backend nothing needs a point for longer than a frame: a fresh grid each frame covers the
+    // instance evenly, where followed points drift and bunch (synthetic, 60 frames, object motion error:
+    // indoor 0.27 against 0.30 deg per frame, driving 0.76 against 0.97).
+    if (!backend_) points_.clear();
+    SeedInstancePoints(prev_interior_);
+    flow::PointTrackerOptions follow = follow_;
+    follow.backward_flow = follow.backward_flow && !flow_bw.empty();
+    for (const InstancePoint& p : points_) {
+      const flow::FollowResult r = flow::FollowFlow(prev_grey_, grey, p.uv, flow_fw, flow_bw, follow);
+      if (r.outcome != flow::FollowOutcome::kTracked) continue;
+      const int x = static_cast<int>(std::lround(r.uv.x())), y = static_cast<int>(std::lround(r.uv.y()));
+      if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows || mask.at<int>(y, x) != p.object) continue;
+      tracks.push_back({TrackId(p.id), p.uv.cast<double>(), r.uv.cast<double>()});
+      kept.push_back({p.id, p.object, r.uv});
+    }
+  }
+  points_ = std::move(kept);
+  prev_interior_ = interior;
   return tracks;
 }
 
-std::vector<tracking::ObjectEstimate> ObjectStage::Process(
-    const io::FrameInput& frame, const cv::Mat& instance_mask,
-    const std::unordered_map<int64_t, io::ObjectClass>& classes, const geometry::SE3d& T_w_c,
-    std::vector<tracking::PixelTrack> tracks, const cv::Mat& flow_fw, const cv::Mat& flow_bw,
-    TimingStats& timings) {
-  if (!enabled() || instance_mask.empty()) {
-    prev_mask_.release();
-    return {};
+optimization::CameraModel ObjectStage::BackendModel(const optimization::CameraModel& model,
+                                                    std::vector<odometry::StaticObservation>& statics) const {
+  if (mode_ != odometry::OdometryMode::kRgbd) return model;
+  // RGB-D enters the solve as a virtual stereo camera, whose baseline sets what a pixel of right-u error is
+  // worth in depth: with the front end's 8 cm one pixel is 0.2 m at 3 m, and an object's depth would hardly
+  // count. The backend takes the baseline at which one pixel sigma is the sensor's depth sigma k z^2 (at
+  // every depth): b = sigma_px / (fx k). The static observations lose their right u: the landmarks are the
+  // front end's, triangulated with its own depth weighting, and their left pixels fix the cameras.
+  const double baseline = backend_options_.pixel_sigma_px / (model.left.fx * kRgbdNoisePerM);
+  for (odometry::StaticObservation& s : statics) s.obs.uv_right.reset();
+  return optimization::CameraModel::VirtualStereo(info_.left, baseline);
+}
+
+BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const Input& input,
+                                           const optimization::CameraModel& model, const cv::Mat& depth,
+                                           const std::vector<tracking::ObjectEstimate>& objects) const {
+  BackendFrame b;
+  b.id = frame.id;
+  b.T_w_c = input.T_w_c;
+  b.statics = input.statics;
+  std::map<int, size_t> index;  // instance id -> position in b.objects
+  for (const tracking::ObjectEstimate& o : objects) {
+    // Predicted and tentative objects have no points here: the backend carries their pose (and a new one
+    // tells it that the body frame was reset).
+    if (o.confirmed && o.observation != tracking::ObjectObservation::kPredicted) {
+      index[static_cast<int>(o.state.id.value())] = b.objects.size();
+    }
+    b.objects.push_back({o.state.id, o.T_w_b, o.observation == tracking::ObjectObservation::kNew, {}, std::nullopt});
+  }
+  for (const InstancePoint& p : points_) {
+    const auto it = index.find(p.object);
+    if (it == index.end()) continue;
+    std::vector<BackendPointObservation>& points = b.objects[it->second].points;
+    if (static_cast<int>(points.size()) >= kMaxBackendPoints) continue;
+    const Eigen::Vector2d uv = p.uv.cast<double>();
+    const std::optional<double> z = perception::InterpolateDepth(depth, uv, kMaxDepthStepRel);
+    if (!z) continue;
+    optimization::Observation obs;
+    obs.uv = uv;
+    obs.uv_right = Eigen::Vector2d(model.RightU(uv.x(), *z), uv.y());
+    points.push_back({LandmarkId(p.id), obs, info_.left.Unproject(uv, *z)});
+  }
+  return b;
+}
+
+ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input input, TimingStats& timings) {
+  Output out;
+  out.T_w_c = input.T_w_c;
+  if (!enabled() || input.instance_mask.empty()) {
+    points_.clear();
+    prev_grey_.release();
+    prev_interior_.release();
+    return out;
   }
   const cv::Mat grey = flow::ToGrey(frame.left);
-  tracking::ObjectFrameInput input;
-  input.t_ns = frame.t_ns;
-  input.instance_mask = instance_mask;
-  input.T_w_c = T_w_c;
+  tracking::ObjectFrameInput estimator_input;
+  estimator_input.t_ns = frame.t_ns;
+  estimator_input.instance_mask = input.instance_mask;
+  estimator_input.T_w_c = input.T_w_c;
   // Point correspondences, not the raw dense flow: the front end's DIS flow is too smooth across object
   // borders (synthetic indoor, 60 frames: 0.130 m, 1.48 deg per frame with it as the correspondences), so
-  // the instance pixels are followed away from their borders and refined by patch alignment.
-  input.tracks = std::move(tracks);
+  // the instance points are followed away from their borders and refined by patch alignment.
+  estimator_input.tracks = input.tracks;
   {
     ScopedTimer timer(timings, "object_tracks");
-    std::vector<tracking::PixelTrack> followed = FollowInstancePixels(grey, flow_fw, flow_bw);
-    input.tracks.insert(input.tracks.end(), followed.begin(), followed.end());
+    const std::vector<tracking::PixelTrack> followed =
+        TrackInstancePoints(grey, input.instance_mask, input.flow_fw, input.flow_bw);
+    estimator_input.tracks.insert(estimator_input.tracks.end(), followed.begin(), followed.end());
   }
   prev_grey_ = grey;
-  prev_mask_ = instance_mask.clone();
-  for (const auto& [id, cls] : classes) input.classes[ObjectId(id)] = cls;
+  for (const auto& [id, cls] : input.classes) estimator_input.classes[ObjectId(id)] = cls;
   {
     ScopedTimer timer(timings, "object_depth");
-    input.depth = depth_.Compute(frame);
+    estimator_input.depth = depth_.Compute(frame);
   }
-  std::vector<tracking::ObjectEstimate> objects;
   {
     ScopedTimer timer(timings, "objects");
-    objects = estimator_->Process(input);
+    out.objects = estimator_->Process(estimator_input);
   }
-  const geometry::SE3d T_c_w = T_w_c.inverse();
+  if (backend_ && input.model) {
+    ScopedTimer timer(timings, "object_backend");
+    const optimization::CameraModel model = BackendModel(*input.model, input.statics);
+    const BackendResult refined =
+        backend_->Add(MakeBackendFrame(frame, input, model, estimator_input.depth, out.objects), model);
+    out.T_w_c = refined.T_w_c;
+    out.refined = refined.solved;
+    for (tracking::ObjectEstimate& o : out.objects) {
+      const auto it = refined.T_w_b.find(o.state.id);
+      if (it == refined.T_w_b.end()) continue;
+      o.T_w_b = it->second;
+      o.state.T_w_o = o.T_w_b * o.T_b_o;
+      o.cuboid.T_x_o = o.state.T_w_o;
+    }
+  }
+
+  const geometry::SE3d T_c_w = out.T_w_c.inverse();
   const int64_t frame_index = frame.id.value();
-  for (const tracking::ObjectEstimate& object : objects) {
+  for (const tracking::ObjectEstimate& object : out.objects) {
     // Tentative objects may still turn their box; only confirmed ones are reported.
     if (!object.confirmed) continue;
     const int64_t id = object.state.id.value();
@@ -130,7 +232,7 @@ std::vector<tracking::ObjectEstimate> ObjectStage::Process(
         tracking::ProjectCuboid(T_c_w * object.state.T_w_o, object.state.size, info_.left);
     if (box) labels_.push_back(tracking::ToKittiLabel(object.state, T_c_w, frame_index, *box));
   }
-  return objects;
+  return out;
 }
 
 }  // namespace dynoflow::pipeline

@@ -1,11 +1,14 @@
 #pragma once
 // The object stage of the pipeline: each instance of the frame's instance mask (the dataset's, a
-// detector's or the class-agnostic segmentation's: pipeline/dynamic_masks.h) becomes a 3D object track with a pose at its box centre, a velocity and a cuboid
-// (tracking::ObjectEstimator), from metric depth (the RGB-D image, or stereo disparity by SGBM for a
-// rectified rig), the frame's camera pose and point correspondences with the previous frame: the front end's
-// point tracks plus each instance's pixels followed along the front end's dense flow and refined by patch
-// alignment with a forward-backward check (flow::FollowFlow). Collects the rows of object_trajectories.csv
-// and objects.txt.
+// detector's or the class-agnostic segmentation's: pipeline/dynamic_masks.h) becomes a 3D object track with
+// a pose at its box centre, a velocity and a cuboid (tracking::ObjectEstimator), from metric depth (the
+// RGB-D image, or stereo disparity by SGBM for a rectified rig), the frame's camera pose and point
+// correspondences with the previous frame: the front end's point tracks plus the instance points, a grid
+// over each instance (away from its border) followed from frame to frame along the front end's dense flow
+// and refined by patch alignment with a forward-backward check (flow::FollowFlow). With the backend on, the
+// instance points seen over the last frames and the front end's static landmarks go into the joint window
+// bundle adjustment (pipeline/object_backend.h), whose refined camera and object poses are written.
+// Collects the rows of object_trajectories.csv and objects.txt.
 
 #include <optional>
 #include <string>
@@ -21,7 +24,10 @@
 #include "dynoflow/io/kitti_labels.h"
 #include "dynoflow/io/object_io.h"
 #include "dynoflow/odometry/odometry_options.h"
+#include "dynoflow/odometry/visual_odometry.h"
+#include "dynoflow/optimization/camera_model.h"
 #include "dynoflow/pipeline/depth_source.h"
+#include "dynoflow/pipeline/object_backend.h"
 #include "dynoflow/tracking/object_estimator.h"
 
 namespace dynoflow::pipeline {
@@ -31,34 +37,67 @@ class ObjectStage {
   // `mode` is the camera mode the odometry resolved to. Monocular and unrectified stereo have no dense
   // metric depth here: the stage is then disabled and says why (DisabledReason). `tracker` is the front
   // end's point tracker: its patch, border and forward-backward settings follow the object pixels.
-  ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mode, const flow::PointTrackerOptions& tracker);
+  ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mode, const flow::PointTrackerOptions& tracker,
+              const ObjectBackendOptions& backend = {});
 
   bool enabled() const { return depth_.available(); }
   const std::string& DisabledReason() const { return depth_.UnavailableReason(); }
 
-  // One frame with its instance mask (CV_32S, 0 = background, k > 0 = object k; empty: no objects), the
-  // class of each instance id (those not listed are kUnknown), its camera pose, the front end's point
-  // tracks from the previous frame and its dense flows (previous -> this frame and back, CV_32FC2; empty:
-  // the instance pixels are not followed). Stages: "object_depth", "object_tracks", "objects".
-  std::vector<tracking::ObjectEstimate> Process(const io::FrameInput& frame, const cv::Mat& instance_mask,
-                                                const std::unordered_map<int64_t, io::ObjectClass>& classes,
-                                                const geometry::SE3d& T_w_c, std::vector<tracking::PixelTrack> tracks,
-                                                const cv::Mat& flow_fw, const cv::Mat& flow_bw, TimingStats& timings);
+  struct Input {
+    // CV_32S, 0 = background, k > 0 = object k; empty: no objects.
+    cv::Mat instance_mask;
+    std::unordered_map<int64_t, io::ObjectClass> classes;  // per instance id; those not listed: kUnknown
+    geometry::SE3d T_w_c;                                   // the front end's camera pose
+    std::vector<tracking::PixelTrack> tracks;               // the front end's point tracks from the previous frame
+    cv::Mat flow_fw, flow_bw;  // the front end's dense flows previous -> this frame and back (empty: none)
+    // For the backend: the landmarks the pose rests on and how the optimiser sees the frame.
+    std::vector<odometry::StaticObservation> statics;
+    std::optional<optimization::CameraModel> model;
+  };
+  struct Output {
+    std::vector<tracking::ObjectEstimate> objects;
+    geometry::SE3d T_w_c;  // the backend's refined camera pose, else the input's
+    bool refined = false;  // the backend solved this frame
+  };
+  // One frame. Stages: "object_tracks", "object_depth", "objects", "object_backend".
+  Output Process(const io::FrameInput& frame, Input input, TimingStats& timings);
 
   const std::vector<io::ObjectTrajectoryRow>& Trajectories() const { return trajectories_; }
   const std::vector<io::KittiLabel>& Labels() const { return labels_; }
   size_t NumObjects() const { return num_objects_; }
 
  private:
-  // The previous frame's instance pixels (a grid over each instance's mask eroded by the patch radius, at
-  // most kMaxFollowedPixels per instance) followed into this frame.
-  std::vector<tracking::PixelTrack> FollowInstancePixels(const cv::Mat& grey, const cv::Mat& flow_fw,
-                                                         const cv::Mat& flow_bw) const;
+  struct InstancePoint {
+    int64_t id = 0;
+    int object = 0;  // instance id
+    Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+  };
+  // The instance ids of `mask` where the patch around the pixel lies on one instance, else 0 (CV_32S).
+  cv::Mat InteriorIds(const cv::Mat& mask) const;
+  // New points on a grid over each instance's interior (coarsened to at most kMaxInstancePoints per
+  // instance), in the grid cells without a point.
+  void SeedInstancePoints(const cv::Mat& interior);
+  // Seeds the previous frame's empty cells, then follows the instance points into this frame (those that
+  // land off their instance end). Returns the followed ones as pixel tracks.
+  std::vector<tracking::PixelTrack> TrackInstancePoints(const cv::Mat& grey, const cv::Mat& mask,
+                                                        const cv::Mat& flow_fw, const cv::Mat& flow_bw);
+  // The backend's view of this frame's measured, confirmed objects: body poses and instance points with depth.
+  BackendFrame MakeBackendFrame(const io::FrameInput& frame, const Input& input, const optimization::CameraModel& model,
+                                const cv::Mat& depth, const std::vector<tracking::ObjectEstimate>& objects) const;
+  // The backend's camera model: the front end's, except for RGB-D (a virtual stereo baseline matched to
+  // the depth noise; `statics` are moved to it).
+  optimization::CameraModel BackendModel(const optimization::CameraModel& model,
+                                         std::vector<odometry::StaticObservation>& statics) const;
 
   io::SequenceInfo info_;
+  odometry::OdometryMode mode_;
   flow::PointTrackerOptions follow_;
+  ObjectBackendOptions backend_options_;
   cv::Mat prev_grey_;
-  cv::Mat prev_mask_;
+  cv::Mat prev_interior_;  // InteriorIds of the previous frame's instance mask
+  std::vector<InstancePoint> points_;  // in the previous frame until TrackInstancePoints, then in this one
+  int64_t next_point_id_ = 0;
+  std::optional<ObjectBackend> backend_;
   DepthSource depth_;
   std::optional<tracking::ObjectEstimator> estimator_;
   std::vector<io::ObjectTrajectoryRow> trajectories_;

@@ -75,6 +75,7 @@ class VoFrontend final : public Frontend {
     }
     last_flow_ = r.flow_fw;
     last_flow_bw_ = r.flow_bw;
+    last_statics_ = r.static_observations;
     last_tracks_.clear();
     std::unordered_map<int64_t, Eigen::Vector2d> uv;
     for (size_t i = 0; i < r.tracks.size(); ++i) {
@@ -95,6 +96,8 @@ class VoFrontend final : public Frontend {
   std::vector<tracking::PixelTrack> LastTracks() const override { return last_tracks_; }
   cv::Mat LastFlow() const override { return last_flow_; }
   cv::Mat LastBackwardFlow() const override { return last_flow_bw_; }
+  std::vector<odometry::StaticObservation> LastStaticObservations() const override { return last_statics_; }
+  std::optional<optimization::CameraModel> Model() const override { return odometry_.Model(); }
   std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const override { return odometry_.Landmarks(); }
 
   nlohmann::json Stats() const override {
@@ -113,6 +116,7 @@ class VoFrontend final : public Frontend {
   odometry::VisualOdometry odometry_;
   std::vector<tracking::PixelTrack> last_tracks_;
   cv::Mat last_flow_, last_flow_bw_;
+  std::vector<odometry::StaticObservation> last_statics_;
   std::unordered_map<int64_t, Eigen::Vector2d> prev_uv_;  // last frame's track positions by id
   int64_t frames_ = 0;
   int64_t keyframes_ = 0;
@@ -151,6 +155,21 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   statics.Field("min_pixels", si.min_pixels);
   statics.Field("moving_fraction", si.moving_fraction);
   statics.Field("static_frames", si.static_frames);
+  auto backend = v.Section("backend");
+  ObjectBackendOptions& b = o.backend;
+  backend.Field("enabled", b.enabled);
+  backend.Field("window_frames", b.window_frames);
+  backend.Field("dynamic_points", b.dynamic_points);
+  backend.Field("refine_landmarks", b.refine_landmarks);
+  backend.Field("refine_cameras", b.refine_cameras);
+  backend.Field("pixel_sigma_px", b.pixel_sigma_px);
+  backend.Field("robust_scale_px", b.robust_scale_px);
+  backend.Field("motion_sigma_rot_rad", b.motion_sigma_rot_rad);
+  backend.Field("motion_sigma_trans_m", b.motion_sigma_trans_m);
+  backend.Field("estimator_sigma_rot_rad", b.estimator_sigma_rot_rad);
+  backend.Field("estimator_sigma_trans_m", b.estimator_sigma_trans_m);
+  backend.Field("max_iterations", b.max_iterations);
+  backend.Field("min_object_points", b.min_object_points);
   auto odometry = v.Section("odometry");
   if constexpr (std::is_same_v<V, YamlOptionsReader>) {
     o.odometry = odometry::ReadOdometryOptions(odometry, o.odometry);
@@ -182,6 +201,8 @@ Status PipelineOptions::Validate() const {
   }
   if (Status s = class_agnostic.Validate(); !s.ok()) return Status::Error("class_agnostic: " + s.message());
   if (Status s = static_instances.Validate(); !s.ok()) return Status::Error("static_instances: " + s.message());
+  if (Status s = backend.Validate(); !s.ok()) return Status::Error("backend: " + s.message());
+  if (backend.enabled && !objects) return Status::Error("backend.enabled needs the object stage: pipeline.objects=true");
   if (masks == "detector" && detector == "file" && detections.empty()) {
     return Status::Error("the file detector needs its detections: --set pipeline.detections=FILE");
   }
@@ -240,7 +261,7 @@ Pipeline::Pipeline(const io::SequenceInfo& info, const PipelineOptions& options)
   detector.detections_path = options.detections;
   if (info.dataset_type == "kitti_tracking") detector.frame_key = perception::FrameKey::kKittiFrameNumber;
   masks_ = CreateMaskSource(options.masks, detector, options.class_agnostic, options.static_instances, info, mode);
-  if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker);
+  if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker, options.backend);
 }
 
 Pipeline::~Pipeline() = default;
@@ -267,10 +288,17 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
   if (masks_) instances = masks_->Instances(
         frame, {r.T_w_c, r.pose_valid, frontend_->LastFlow(), frontend_->LastBackwardFlow()}, timings_);
   if (objects_ && r.pose_valid) {
-    const std::vector<tracking::ObjectEstimate> objects = objects_->Process(
-        frame, instances.mask, instances.classes, r.T_w_c, frontend_->LastTracks(), frontend_->LastFlow(),
-        frontend_->LastBackwardFlow(), timings_);
-    r.num_objects = static_cast<int>(std::count_if(objects.begin(), objects.end(),
+    ObjectStage::Input input{instances.mask,
+                             instances.classes,
+                             r.T_w_c,
+                             frontend_->LastTracks(),
+                             frontend_->LastFlow(),
+                             frontend_->LastBackwardFlow(),
+                             frontend_->LastStaticObservations(),
+                             frontend_->Model()};
+    const ObjectStage::Output out = objects_->Process(frame, std::move(input), timings_);
+    r.T_w_c = out.T_w_c;
+    r.num_objects = static_cast<int>(std::count_if(out.objects.begin(), out.objects.end(),
                                                    [](const tracking::ObjectEstimate& o) { return o.confirmed; }));
   }
   return r;

@@ -22,6 +22,7 @@
 #include "dynoflow/io/dataset.h"
 #include "dynoflow/odometry/odometry_options.h"
 #include "dynoflow/pipeline/dynamic_masks.h"
+#include "dynoflow/pipeline/object_backend.h"
 #include "dynoflow/tracking/object_estimator.h"
 
 namespace dynoflow::pipeline {
@@ -44,9 +45,12 @@ struct PipelineOptions {
   StaticInstanceOptions static_instances;     // masks = dataset or detector
   // EXPERIMENTAL, off by default: estimate a 3D trajectory, velocity and cuboid for every instance of the
   // masks (needs metric depth: RGB-D, or rectified stereo through SGBM disparities); vo frontend only.
-  // Measured on synthetic sequences (docs/RESULTS.md): usable on indoor RGB-D, not yet on driving, where the
-  // sparse point tracks give too few correspondences per car and a frame costs ~0.8 s.
+  // Measured on synthetic sequences (docs/RESULTS.md): usable on indoor RGB-D, not yet on driving (SGBM
+  // depth at range), where a frame costs ~0.25 s.
   bool objects = false;
+  // With objects: the joint camera-object window bundle adjustment (pipeline/object_backend.h); the camera
+  // trajectory and the object poses written are then its refined ones.
+  ObjectBackendOptions backend;
   odometry::OdometryOptions odometry;
 
   Status Validate() const;
@@ -87,6 +91,9 @@ class Frontend {
   // The dense flow from the previous to the last frame and back (CV_32FC2), empty when the tracker has none.
   virtual cv::Mat LastFlow() const { return {}; }
   virtual cv::Mat LastBackwardFlow() const { return {}; }
+  // The static landmarks the last pose rests on, and how the optimiser sees a frame (none: no such model).
+  virtual std::vector<odometry::StaticObservation> LastStaticObservations() const { return {}; }
+  virtual std::optional<optimization::CameraModel> Model() const { return std::nullopt; }
   // The static landmarks the tracker keeps now (world frame).
   virtual std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const { return {}; }
 };

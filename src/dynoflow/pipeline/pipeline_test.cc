@@ -168,6 +168,40 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
   EXPECT_EQ(summary["counts"]["static_map_points"].get<size_t>(), map.size());
 }
 
+// The joint camera-object window bundle adjustment in `run` (backend.enabled, opt-in) on the same room: the
+// camera stays as good as the front end's and the people's motion as measured (on this sequence: camera ATE
+// 0.6 mm, 0.16 deg; object motion 0.008 m, 0.48 deg per frame, against 0.5 mm, 0.21 deg and 0.008 m,
+// 0.40 deg without it).
+TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
+  test::TempDir dir;
+  synth::SynthOptions synth;
+  synth.preset = "indoor";
+  synth.frames = 40;
+  synth.seed = 3;
+  synth::WriteSequence(synth, dir.path() / "seq");
+  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
+  PipelineOptions options;
+  options.objects = true;
+  options.backend.enabled = true;
+  RunOptions run;
+  run.out_dir = dir.path() / "out";
+  const RunSummary s = RunSequence(*dataset, options, run);
+  EXPECT_EQ(s.valid_poses, 40u);
+  const io::Trajectory est = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  const io::Trajectory gt = io::ReadTrajectory(run.out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  const Expected<eval::TrajectoryMetrics> camera = eval::ComputeTrajectoryMetrics(est, gt);
+  ASSERT_TRUE(camera.ok());
+  EXPECT_LT(camera->ate_rmse_m, 0.002);
+  const eval::ObjectMetrics m =
+      eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
+                                 io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), {}, camera->S_gt_est);
+  ASSERT_TRUE(m.median_motion_trans_rmse_m && m.median_motion_rot_mean_deg);
+  EXPECT_LT(*m.median_motion_trans_rmse_m, 0.02);
+  EXPECT_LT(*m.median_motion_rot_mean_deg, 0.8);
+  const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
+  EXPECT_GT(summary["timings_ms"]["object_backend"]["count"].get<int>(), 30);
+}
+
 TEST(PipelineTest, OptionsFileOverridesTheKeysGivenAndReadsBackWhatWasWritten) {
   test::TempDir dir;
   const auto file = dir.path() / "dynoflow.yaml";
@@ -216,6 +250,8 @@ TEST(PipelineTest, OptionsFileErrorsNameTheFileAndKey) {
   EXPECT_NE(message("odometry:\n  window_size: 1\n").find("window_size"), std::string::npos);
   EXPECT_NE(message("odometry: [1, 2]\n").find("odometry"), std::string::npos);
   EXPECT_NE(message("pipeline:\n  frontend: magic\n").find(file.string()), std::string::npos);
+  EXPECT_NE(message("backend:\n  enabled: true\n").find("pipeline.objects"), std::string::npos);
+  EXPECT_NE(message("backend:\n  window_frames: 1\n").find("window_frames"), std::string::npos);
 }
 
 }  // namespace

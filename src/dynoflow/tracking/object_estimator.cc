@@ -470,6 +470,8 @@ ObjectEstimate ObjectEstimator::MakeEstimate(const Track& track, const SE3d& T_w
   s.cls = track.cls;
   s.t_ns = t_ns;
   s.T_w_o = T_w_b * track.T_b_o;
+  e.T_w_b = T_w_b;
+  e.T_b_o = track.T_b_o;
   s.size = track.size;
   // The filter tracks the body origin; a rigid body's box centre moves with v_b + omega x (c - b).
   s.omega_w = track.filter.AngularVelocityWorld();

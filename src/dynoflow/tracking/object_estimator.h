@@ -141,6 +141,9 @@ enum class ObjectObservation {
 struct ObjectEstimate {
   ObjectState state;  // T_w_o at the box centre, v_w (of the box centre), omega_w, size, points_o
   Cuboid cuboid;      // in the world: T_x_o = state.T_w_o, size = state.size
+  // The body frame fixed to the object (its first box) and the current box in it: state.T_w_o = T_w_b T_b_o.
+  geometry::SE3d T_w_b;
+  geometry::SE3d T_b_o;
   ObjectObservation observation = ObjectObservation::kNew;
   // Seen for at least confirm_frames frames: the box orientation is fixed. Tentative objects may still turn
   // their box frame.
