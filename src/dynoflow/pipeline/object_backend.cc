@@ -20,6 +20,12 @@ Status ObjectBackendOptions::Validate() const {
   }
   if (max_iterations < 1) return Status::Error("max_iterations must be >= 1");
   if (min_object_points < 3) return Status::Error("min_object_points must be >= 3");
+  if (object_depth != "reprojection" && object_depth != "point_to_plane" && object_depth != "none") {
+    return Status::Error("object_depth must be reprojection, point_to_plane or none, got '" + object_depth + "'");
+  }
+  if (!(reprojection_to_point_to_plane_ratio > 0.0) || !(point_to_plane_sigma_m > 0.0)) {
+    return Status::Error("reprojection_to_point_to_plane_ratio and point_to_plane_sigma_m must be > 0");
+  }
   const bool estimator_prior = estimator_sigma_rot_rad > 0.0 && estimator_sigma_trans_m > 0.0;
   if (!estimator_prior && !(estimator_sigma_rot_rad == 0.0 && estimator_sigma_trans_m == 0.0)) {
     return Status::Error("estimator_sigma_rot_rad and estimator_sigma_trans_m must be both > 0, or both 0 (off)");
@@ -113,7 +119,12 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
           if (added_points.insert({o.id, p.point}).second) {
             problem.object_points.push_back({o.id, p.point, o.T_w_b.inverse() * (f.T_w_c * p.p_c), false});
           }
-          problem.dynamic_observations.push_back({f.id, o.id, p.point, p.obs});
+          optimization::Observation obs = p.obs;
+          if (options_.object_depth != "reprojection") obs.uv_right.reset();
+          problem.dynamic_observations.push_back({f.id, o.id, p.point, obs});
+          if (options_.object_depth == "point_to_plane" && p.n_c) {
+            problem.point_to_plane.push_back({f.id, o.id, p.point, p.p_c, *p.n_c});
+          }
         }
       }
     }
@@ -128,6 +139,8 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
     std::erase_if(problem.object_points, [&](const optimization::ObjectPoint& p) { return unsolved(p.object); });
     std::erase_if(problem.dynamic_observations,
                   [&](const optimization::DynamicObservation& o) { return unsolved(o.object); });
+    std::erase_if(problem.point_to_plane,
+                  [&](const optimization::PointToPlaneObservation& o) { return unsolved(*o.object); });
   }
   if (options_.estimator_sigma_rot_rad > 0.0) {
     std::set<std::pair<ObjectId, FrameId>> posed;
@@ -151,6 +164,8 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   ba.motion_sigma_trans_m = options_.motion_sigma_trans_m;
   ba.loss.scale_px = options_.robust_scale_px;
   ba.max_iterations = options_.max_iterations;
+  ba.reprojection_to_point_to_plane_ratio = options_.reprojection_to_point_to_plane_ratio;
+  ba.point_to_plane_sigma_m = options_.point_to_plane_sigma_m;
   optimization::ObjectWindowResult solved = optimization::ObjectWindowBA(problem, model, ba);
   // A second solve without the observations that ended outside the 95 % gate (a followed point that slid
   // off its place, a depth from the background).
@@ -158,14 +173,18 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
     optimization::ObjectWindowProblem inliers = problem;
     inliers.observations.clear();
     inliers.dynamic_observations.clear();
+    inliers.point_to_plane.clear();
+    for (size_t i = 0; i < problem.point_to_plane.size(); ++i) {
+      if (solved.point_to_plane_inliers[i]) inliers.point_to_plane.push_back(problem.point_to_plane[i]);
+    }
     for (size_t i = 0; i < problem.observations.size(); ++i) {
       if (solved.static_inliers[i]) inliers.observations.push_back(problem.observations[i]);
     }
     for (size_t i = 0; i < problem.dynamic_observations.size(); ++i) {
       if (solved.dynamic_inliers[i]) inliers.dynamic_observations.push_back(problem.dynamic_observations[i]);
     }
-    if (inliers.observations.size() + inliers.dynamic_observations.size() <
-        problem.observations.size() + problem.dynamic_observations.size()) {
+    if (inliers.observations.size() + inliers.dynamic_observations.size() + inliers.point_to_plane.size() <
+        problem.observations.size() + problem.dynamic_observations.size() + problem.point_to_plane.size()) {
       for (size_t i = 0; i < solved.frames.size(); ++i) inliers.frames[i].T_w_c = solved.frames[i].T_w_c;
       for (size_t i = 0; i < solved.object_poses.size(); ++i) inliers.object_poses[i].T_w_o = solved.object_poses[i].T_w_o;
       for (size_t i = 0; i < solved.object_points.size(); ++i) inliers.object_points[i].p_o = solved.object_points[i].p_o;

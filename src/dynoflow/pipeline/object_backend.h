@@ -15,6 +15,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,6 +51,13 @@ struct ObjectBackendOptions {
   double estimator_sigma_trans_m = 0.05;
   int max_iterations = 10;
   int min_object_points = 10;           // object points seen twice or more in the window; fewer: object left out
+  // How the object points' depth enters (seed 000 tables 10 and 11): "reprojection", as the stereo or
+  // virtual-stereo right u; "point_to_plane", as point-to-plane terms on the depth surface (RGB-D: the
+  // frames whose points come with a normal) next to left-image reprojections, weighed by
+  // reprojection_to_point_to_plane_ratio (DynoSAM's 2D:3D); "none", left-image reprojections only (2D only).
+  std::string object_depth = "reprojection";
+  double reprojection_to_point_to_plane_ratio = 2.0;
+  double point_to_plane_sigma_m = 0.01;
 
   Status Validate() const;
 };
@@ -60,6 +68,7 @@ struct BackendPointObservation {
   LandmarkId point;
   optimization::Observation obs;
   Eigen::Vector3d p_c = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Vector3d> n_c;  // unit normal of the depth surface at p_c (camera frame), when known
 };
 
 struct BackendObject {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <random>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -19,6 +21,7 @@ struct Scene {
   optimization::CameraModel model;
   std::vector<Eigen::Vector3d> landmarks;      // world
   std::vector<Eigen::Vector3d> object_points;  // body frame
+  std::vector<Eigen::Vector3d> object_normals;  // body frame, unit
   std::mt19937_64 rng{7};
 
   Scene() {
@@ -32,7 +35,16 @@ struct Scene {
     model = optimization::CameraModel::Stereo(rig);
     std::uniform_real_distribution<double> x(-15, 15), y(-3, 1.5), z(8, 60), u(-1, 1);
     for (int i = 0; i < 300; ++i) landmarks.emplace_back(x(rng), y(rng), z(rng));
-    for (int i = 0; i < 150; ++i) object_points.emplace_back(2.0 * u(rng), 0.7 * u(rng), 0.9 * u(rng));
+    // On the faces of a 4 x 1.4 x 1.8 m box, with the faces' outward normals.
+    const Eigen::Vector3d half(2.0, 0.7, 0.9);
+    for (int i = 0; i < 150; ++i) {
+      const int axis = i % 3;
+      const double side = (i / 3) % 2 == 0 ? 1.0 : -1.0;
+      Eigen::Vector3d p(half.x() * u(rng), half.y() * u(rng), half.z() * u(rng));
+      p(axis) = side * half(axis);
+      object_points.push_back(p);
+      object_normals.push_back(side * Eigen::Vector3d::Unit(axis));
+    }
   }
   static SE3d Camera(int k) { return SE3d(SO3d(), Eigen::Vector3d(0, 0, 1.0 * k)); }
   static SE3d Body(int k) {
@@ -71,7 +83,10 @@ struct Scene {
                                    body_r(rng)).finished());
     for (size_t i = 0; i < object_points.size(); ++i) {
       const Eigen::Vector3d p_c = T_w_c.inverse() * (Body(k) * object_points[i]);
-      if (const auto obs = Observe(p_c)) o.points.push_back({LandmarkId(static_cast<int64_t>(i)), *obs, p_c});
+      if (const auto obs = Observe(p_c)) {
+        const Eigen::Vector3d n_c = (T_w_c.so3().inverse() * Body(k).so3()) * object_normals[i];
+        o.points.push_back({LandmarkId(static_cast<int64_t>(i)), *obs, p_c, n_c});
+      }
     }
     f.objects.push_back(o);
     return f;
@@ -94,36 +109,60 @@ std::pair<double, double> MotionErrors(const std::vector<SE3d>& T_w_b, int first
   return {std::sqrt(sq / n), rot / n};
 }
 
-TEST(ObjectBackendTest, WindowRefinesNoisyObjectPosesAndKeepsTheCamera) {
+struct WindowErrors {
+  double t_given = 0, r_given = 0, t_refined = 0, r_refined = 0;  // object motion per frame (m, rad)
+  double camera_given = 0, camera_refined = 0;                    // summed camera position errors (m)
+};
+
+// Twelve frames of the scene through the backend with the object points' depth entering as `object_depth`.
+WindowErrors RunWindow(const std::string& object_depth) {
   Scene scene;
   ObjectBackendOptions options;
   options.enabled = true;
+  options.object_depth = object_depth;
   ObjectBackend backend(options);
   constexpr int kFrames = 12;
   std::vector<SE3d> given, refined;
-  double camera_error_given = 0.0, camera_error_refined = 0.0;
+  WindowErrors e;
   for (int k = 0; k < kFrames; ++k) {
     BackendFrame f = scene.Frame(k, true);
     given.push_back(f.objects[0].T_w_b);
     const SE3d T_w_c_given = f.T_w_c;
     const BackendResult r = backend.Add(std::move(f), scene.model);
-    ASSERT_TRUE(r.T_w_b.contains(ObjectId(5)));
+    EXPECT_TRUE(r.T_w_b.contains(ObjectId(5)));
     refined.push_back(r.T_w_b.at(ObjectId(5)));
     if (k >= 2) {
       EXPECT_TRUE(r.solved) << "frame " << k;
       EXPECT_EQ(r.objects_solved, 1) << "frame " << k;
-      camera_error_given += (T_w_c_given.translation() - Scene::Camera(k).translation()).norm();
-      camera_error_refined += (r.T_w_c.translation() - Scene::Camera(k).translation()).norm();
+      e.camera_given += (T_w_c_given.translation() - Scene::Camera(k).translation()).norm();
+      e.camera_refined += (r.T_w_c.translation() - Scene::Camera(k).translation()).norm();
     }
   }
   // The first frames are not refined (no window yet); compare from frame 2 on.
-  const auto [t_given, r_given] = MotionErrors({given.begin() + 2, given.end()}, 2);
-  const auto [t_refined, r_refined] = MotionErrors({refined.begin() + 2, refined.end()}, 2);
-  RecordProperty("motion_given_m", std::to_string(t_given));
-  RecordProperty("motion_refined_m", std::to_string(t_refined));
-  EXPECT_LT(t_refined, 0.3 * t_given) << t_given << " -> " << t_refined;
-  EXPECT_LT(r_refined, 0.3 * r_given) << r_given << " -> " << r_refined;
-  EXPECT_LT(camera_error_refined, camera_error_given);
+  std::tie(e.t_given, e.r_given) = MotionErrors({given.begin() + 2, given.end()}, 2);
+  std::tie(e.t_refined, e.r_refined) = MotionErrors({refined.begin() + 2, refined.end()}, 2);
+  return e;
+}
+
+// With depth (the stereo right u, or point-to-plane terms) the window refines noisy per-frame object poses
+// by more than 3x in motion and does not make the camera worse.
+class ObjectBackendDepthTest : public testing::TestWithParam<std::string> {};
+
+TEST_P(ObjectBackendDepthTest, WindowRefinesNoisyObjectPosesAndKeepsTheCamera) {
+  const WindowErrors e = RunWindow(GetParam());
+  EXPECT_LT(e.t_refined, 0.3 * e.t_given) << e.t_given << " -> " << e.t_refined;
+  EXPECT_LT(e.r_refined, 0.3 * e.r_given) << e.r_given << " -> " << e.r_refined;
+  EXPECT_LT(e.camera_refined, e.camera_given);
+}
+
+INSTANTIATE_TEST_SUITE_P(Depth, ObjectBackendDepthTest, testing::Values("reprojection", "point_to_plane"));
+
+// Without depth (2D only) a car 12-20 m away keeps most of its rotation noise: the ablation's point.
+TEST(ObjectBackendTest, TwoDimensionalOnlyIsWorseThanWithDepth) {
+  const WindowErrors with_depth = RunWindow("reprojection");
+  const WindowErrors two_d = RunWindow("none");
+  EXPECT_GT(two_d.r_refined, 2.0 * with_depth.r_refined);
+  EXPECT_GT(two_d.t_refined, 2.0 * with_depth.t_refined);
 }
 
 TEST(ObjectBackendTest, WithoutDynamicPointsTheObjectsKeepTheirPoses) {
@@ -156,6 +195,14 @@ TEST(ObjectBackendTest, OptionsValidate) {
   EXPECT_FALSE(o.Validate().ok());
   o = ObjectBackendOptions();
   o.motion_sigma_rot_rad = -1.0;
+  EXPECT_FALSE(o.Validate().ok());
+  o = ObjectBackendOptions();
+  o.motion_sigma_rot_rad = 0.0;  // the prior is on (both > 0) or off (both 0)
+  EXPECT_FALSE(o.Validate().ok());
+  o.motion_sigma_trans_m = 0.0;
+  EXPECT_TRUE(o.Validate().ok());
+  o = ObjectBackendOptions();
+  o.object_depth = "lidar";
   EXPECT_FALSE(o.Validate().ok());
 }
 

@@ -122,6 +122,23 @@ std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat
   return tracks;
 }
 
+std::optional<Eigen::Vector3d> ObjectStage::SurfaceNormal(const cv::Mat& depth, const Eigen::Vector2d& uv,
+                                                         const Eigen::Vector3d& p_c) const {
+  // From the points two pixels to either side, turned towards the camera.
+  auto point = [&](const Eigen::Vector2d& q) -> std::optional<Eigen::Vector3d> {
+    const std::optional<double> z = perception::InterpolateDepth(depth, q, kMaxDepthStepRel);
+    if (!z) return std::nullopt;
+    return info_.left.Unproject(q, *z);
+  };
+  const auto l = point(uv - Eigen::Vector2d(2, 0)), r = point(uv + Eigen::Vector2d(2, 0));
+  const auto u = point(uv - Eigen::Vector2d(0, 2)), d = point(uv + Eigen::Vector2d(0, 2));
+  if (!l || !r || !u || !d) return std::nullopt;
+  Eigen::Vector3d n = (*r - *l).cross(*d - *u);
+  if (n.norm() < 1e-12) return std::nullopt;
+  n.normalize();
+  return n.dot(p_c) > 0.0 ? Eigen::Vector3d(-n) : n;
+}
+
 optimization::CameraModel ObjectStage::BackendModel(const optimization::CameraModel& model,
                                                     std::vector<odometry::StaticObservation>& statics) const {
   if (mode_ != odometry::OdometryMode::kRgbd) return model;
@@ -162,7 +179,8 @@ BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const In
     optimization::Observation obs;
     obs.uv = uv;
     obs.uv_right = Eigen::Vector2d(model.RightU(uv.x(), *z), uv.y());
-    points.push_back({LandmarkId(p.id), obs, info_.left.Unproject(uv, *z)});
+    const Eigen::Vector3d p_c = info_.left.Unproject(uv, *z);
+    points.push_back({LandmarkId(p.id), obs, p_c, mode_ == odometry::OdometryMode::kRgbd ? SurfaceNormal(depth, uv, p_c) : std::nullopt});
   }
   return b;
 }

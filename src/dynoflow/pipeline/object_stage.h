@@ -84,6 +84,9 @@ class ObjectStage {
   // The backend's view of this frame's measured, confirmed objects: body poses and instance points with depth.
   BackendFrame MakeBackendFrame(const io::FrameInput& frame, const Input& input, const optimization::CameraModel& model,
                                 const cv::Mat& depth, const std::vector<tracking::ObjectEstimate>& objects) const;
+  // The unit normal of the depth surface at pixel uv (point p_c), facing the camera; nullopt at depth edges.
+  std::optional<Eigen::Vector3d> SurfaceNormal(const cv::Mat& depth, const Eigen::Vector2d& uv,
+                                               const Eigen::Vector3d& p_c) const;
   // The backend's camera model: the front end's, except for RGB-D (a virtual stereo baseline matched to
   // the depth noise; `statics` are moved to it).
   optimization::CameraModel BackendModel(const optimization::CameraModel& model,

@@ -170,6 +170,9 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   backend.Field("estimator_sigma_trans_m", b.estimator_sigma_trans_m);
   backend.Field("max_iterations", b.max_iterations);
   backend.Field("min_object_points", b.min_object_points);
+  backend.Field("object_depth", b.object_depth);
+  backend.Field("reprojection_to_point_to_plane_ratio", b.reprojection_to_point_to_plane_ratio);
+  backend.Field("point_to_plane_sigma_m", b.point_to_plane_sigma_m);
   auto odometry = v.Section("odometry");
   if constexpr (std::is_same_v<V, YamlOptionsReader>) {
     o.odometry = odometry::ReadOdometryOptions(odometry, o.odometry);
