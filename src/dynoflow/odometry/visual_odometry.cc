@@ -211,6 +211,12 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
       if (it == landmarks_.end() || (!first_frame && !inliers.contains(m.track))) continue;
       result.static_observations.push_back({it->second.id, it->second.p_w, m.obs});
     }
+    if (result.keyframe) {
+      for (const Measurement& m : measurements) {
+        const auto it = landmarks_.find(m.track);
+        if (it != landmarks_.end()) result.keyframe_observations.push_back({it->second.id, it->second.p_w, m.obs});
+      }
+    }
   }
 
   prev_left_ = left.clone();
@@ -250,6 +256,15 @@ std::vector<VisualOdometry::Measurement> VisualOdometry::Measure(const flow::Fra
 optimization::CameraModel VisualOdometry::Model() const {
   const bool offset = model_.kind == optimization::CameraModel::Kind::kRectifiedStereo && stereo_cx_offset_px_ != 0.0;
   return offset ? model_.WithRightCxOffset(stereo_cx_offset_px_) : model_;
+}
+
+BundleSetup VisualOdometry::GlobalBundleSetup() const {
+  BundleSetup setup;
+  setup.model = model_;
+  setup.stereo_cx_offset_px = stereo_cx_offset_px_;
+  setup.offset.estimate = estimate_cx_offset_;
+  setup.offset.absolute_sigma_px = options_.stereo_cx_offset.absolute_sigma_px;
+  return setup;
 }
 
 std::vector<std::pair<LandmarkId, Eigen::Vector3d>> VisualOdometry::Landmarks() const {

@@ -24,6 +24,7 @@
 #include "dynoflow/geometry/se3.h"
 #include "dynoflow/io/frame_input.h"
 #include "dynoflow/odometry/odometry_options.h"
+#include "dynoflow/optimization/bundle_adjustment.h"
 #include "dynoflow/optimization/camera_model.h"
 
 namespace dynoflow::odometry {
@@ -34,6 +35,15 @@ struct StaticObservation {
   LandmarkId landmark;
   Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
   optimization::Observation obs;
+};
+
+// What a bundle adjustment over this odometry's frames needs: its camera model (without the right-cx
+// offset), the current offset and how to treat it (estimated with its absolute prior when the odometry
+// estimates it, else a constant).
+struct BundleSetup {
+  optimization::CameraModel model;
+  double stereo_cx_offset_px = 0.0;
+  optimization::StereoCxOffsetOptions offset;
 };
 
 struct OdometryResult {
@@ -67,6 +77,9 @@ struct OdometryResult {
   // The landmarks this frame's pose rests on: the inliers of its motion-only BA (the first frame: every
   // landmark it created); empty when the pose is not valid.
   std::vector<StaticObservation> static_observations;
+  // Keyframes: every landmark the keyframe observes after this frame (those it created included), for a
+  // global bundle adjustment over all keyframes.
+  std::vector<StaticObservation> keyframe_observations;
   // This frame's stages (ms): flow, tracking, measurements, pnp, motion_ba, keyframe (landmark creation),
   // window_ba, mono_init and total; a stage that did not run this frame is absent.
   TimingStats timings;
@@ -91,6 +104,7 @@ class VisualOdometry {
   // How the optimiser sees a frame (stereo, RGB-D as virtual stereo, or monocular), with the current
   // right-cx offset applied when it is estimated.
   optimization::CameraModel Model() const;
+  BundleSetup GlobalBundleSetup() const;
   const OdometryOptions& options() const { return options_; }
   const TimingStats& Timings() const { return timings_; }  // every frame so far
   double MeanTrackLength() const { return tracker_.MeanTrackLength(); }

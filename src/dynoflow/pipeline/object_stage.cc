@@ -253,4 +253,14 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
   return out;
 }
 
+void ObjectStage::Correct(const std::map<FrameId, geometry::SE3d>& corrections) {
+  for (io::ObjectTrajectoryRow& row : trajectories_) {
+    const auto it = corrections.find(FrameId(row.frame));
+    if (it == corrections.end()) continue;
+    row.T_w_o = it->second * row.T_w_o;
+    row.v_w = it->second.so3() * row.v_w;
+    row.omega_w = it->second.so3() * row.omega_w;
+  }
+}
+
 }  // namespace dynoflow::pipeline

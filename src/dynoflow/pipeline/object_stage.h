@@ -10,6 +10,7 @@
 // bundle adjustment (pipeline/object_backend.h), whose refined camera and object poses are written.
 // Collects the rows of object_trajectories.csv and objects.txt.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -61,6 +62,10 @@ class ObjectStage {
   };
   // One frame. Stages: "object_tracks", "object_depth", "objects", "object_backend".
   Output Process(const io::FrameInput& frame, Input input, TimingStats& timings);
+
+  // Moves the rows of each frame by that frame's camera correction C (T_w_o' = C T_w_o, velocities turned
+  // with it), as the global bundle adjustment moves its camera; the labels are in the camera and stay.
+  void Correct(const std::map<FrameId, geometry::SE3d>& corrections);
 
   const std::vector<io::ObjectTrajectoryRow>& Trajectories() const { return trajectories_; }
   const std::vector<io::KittiLabel>& Labels() const { return labels_; }

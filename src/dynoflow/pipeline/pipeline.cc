@@ -76,6 +76,7 @@ class VoFrontend final : public Frontend {
     last_flow_ = r.flow_fw;
     last_flow_bw_ = r.flow_bw;
     last_statics_ = r.static_observations;
+    last_keyframe_observations_ = r.keyframe_observations;
     last_tracks_.clear();
     std::unordered_map<int64_t, Eigen::Vector2d> uv;
     for (size_t i = 0; i < r.tracks.size(); ++i) {
@@ -97,7 +98,11 @@ class VoFrontend final : public Frontend {
   cv::Mat LastFlow() const override { return last_flow_; }
   cv::Mat LastBackwardFlow() const override { return last_flow_bw_; }
   std::vector<odometry::StaticObservation> LastStaticObservations() const override { return last_statics_; }
+  std::vector<odometry::StaticObservation> LastKeyframeObservations() const override {
+    return last_keyframe_observations_;
+  }
   std::optional<optimization::CameraModel> Model() const override { return odometry_.Model(); }
+  std::optional<odometry::BundleSetup> GlobalBundleSetup() const override { return odometry_.GlobalBundleSetup(); }
   std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const override { return odometry_.Landmarks(); }
 
   nlohmann::json Stats() const override {
@@ -117,6 +122,7 @@ class VoFrontend final : public Frontend {
   std::vector<tracking::PixelTrack> last_tracks_;
   cv::Mat last_flow_, last_flow_bw_;
   std::vector<odometry::StaticObservation> last_statics_;
+  std::vector<odometry::StaticObservation> last_keyframe_observations_;
   std::unordered_map<int64_t, Eigen::Vector2d> prev_uv_;  // last frame's track positions by id
   int64_t frames_ = 0;
   int64_t keyframes_ = 0;
@@ -173,6 +179,10 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   backend.Field("object_depth", b.object_depth);
   backend.Field("reprojection_to_point_to_plane_ratio", b.reprojection_to_point_to_plane_ratio);
   backend.Field("point_to_plane_sigma_m", b.point_to_plane_sigma_m);
+  auto global = v.Section("global_ba");
+  global.Field("enabled", o.global_ba.enabled);
+  global.Field("max_iterations", o.global_ba.max_iterations);
+  global.Field("outlier_threshold_px", o.global_ba.outlier_threshold_px);
   auto odometry = v.Section("odometry");
   if constexpr (std::is_same_v<V, YamlOptionsReader>) {
     o.odometry = odometry::ReadOdometryOptions(odometry, o.odometry);
@@ -206,6 +216,7 @@ Status PipelineOptions::Validate() const {
   if (Status s = static_instances.Validate(); !s.ok()) return Status::Error("static_instances: " + s.message());
   if (Status s = backend.Validate(); !s.ok()) return Status::Error("backend: " + s.message());
   if (backend.enabled && !objects) return Status::Error("backend.enabled needs the object stage: pipeline.objects=true");
+  if (Status s = global_ba.Validate(); !s.ok()) return Status::Error("global_ba: " + s.message());
   if (masks == "detector" && detector == "file" && detections.empty()) {
     return Status::Error("the file detector needs its detections: --set pipeline.detections=FILE");
   }
@@ -265,9 +276,22 @@ Pipeline::Pipeline(const io::SequenceInfo& info, const PipelineOptions& options)
   if (info.dataset_type == "kitti_tracking") detector.frame_key = perception::FrameKey::kKittiFrameNumber;
   masks_ = CreateMaskSource(options.masks, detector, options.class_agnostic, options.static_instances, info, mode);
   if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker, options.backend);
+  if (options.global_ba.enabled) graph_.emplace();
 }
 
 Pipeline::~Pipeline() = default;
+
+std::optional<GlobalRefinement> Pipeline::RefineGlobally() {
+  const std::optional<odometry::BundleSetup> setup = frontend_->GlobalBundleSetup();
+  if (!graph_ || !setup) return std::nullopt;
+  ScopedTimer timer(timings_, "global_ba");
+  GlobalRefinement refined = graph_->Optimize(*setup, options_.global_ba);
+  for (const auto& [id, p_w] : refined.landmarks) {
+    const auto it = static_map_.find(id);
+    if (it != static_map_.end()) it->second = p_w;
+  }
+  return refined;
+}
 
 std::vector<Eigen::Vector3d> Pipeline::StaticMap() const {
   std::vector<Eigen::Vector3d> points;
@@ -290,6 +314,7 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
   InstanceMasks instances;
   if (masks_) instances = masks_->Instances(
         frame, {r.T_w_c, r.pose_valid, frontend_->LastFlow(), frontend_->LastBackwardFlow()}, timings_);
+  if (graph_ && r.pose_valid) graph_->Add(r.id, r.T_w_c, r.keyframe, frontend_->LastKeyframeObservations());
   if (objects_ && r.pose_valid) {
     ObjectStage::Input input{instances.mask,
                              instances.classes,
@@ -317,6 +342,12 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
   RunSummary summary;
   io::Trajectory trajectory;
   io::Trajectory gt_trajectory;
+  struct Pose {
+    FrameId id;
+    TimeNs t_ns = 0;
+    geometry::SE3d T_w_c;
+  };
+  std::vector<Pose> poses;  // written once the run ends (after the global bundle adjustment, when on)
   // EuRoC ground truth is the body (IMU) pose: report T_w_b = T_w_c * T_c_b to match it.
   const bool body_frame = info.dataset_type == "euroc";
   const geometry::SE3d T_c_b = info.T_b_c.inverse();
@@ -332,10 +363,20 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
     ++summary.frames;
     if (r.pose_valid) {
       ++summary.valid_poses;
-      trajectory.Add(r.t_ns, body_frame ? r.T_w_c * T_c_b : r.T_w_c);
+      poses.push_back({r.id, r.t_ns, r.T_w_c});
     }
     if (run.progress) run.progress(i + 1, n);
   }
+  if (const std::optional<GlobalRefinement> refined = pipeline.RefineGlobally()) {
+    for (Pose& p : poses) p.T_w_c = refined->corrections.at(p.id) * p.T_w_c;
+    if (ObjectStage* objects = pipeline.MutableObjects()) objects->Correct(refined->corrections);
+    summary.global_ba = {{"solved", refined->solved},
+                         {"keyframes", refined->keyframes},
+                         {"observations", refined->observations},
+                         {"inliers", refined->inliers},
+                         {"stereo_cx_offset_px", refined->stereo_cx_offset_px}};
+  }
+  for (const Pose& p : poses) trajectory.Add(p.t_ns, body_frame ? p.T_w_c * T_c_b : p.T_w_c);
   if (summary.valid_poses < summary.frames) {
     summary.warnings.push_back(fmt::format("{} of {} frames have no pose", summary.frames - summary.valid_poses, summary.frames));
   }
@@ -382,6 +423,7 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
         {"objects", summary.objects},
         {"static_map_points", summary.static_points}}},
       {"timings_ms", summary.timings.ToJson()},
+      {"global_ba", summary.global_ba},
       {"wall_s", summary.wall_s},
       {"warnings", summary.warnings},
   };

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json_fwd.hpp>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "dynoflow/common/ids.h"
@@ -22,6 +22,7 @@
 #include "dynoflow/io/dataset.h"
 #include "dynoflow/odometry/odometry_options.h"
 #include "dynoflow/pipeline/dynamic_masks.h"
+#include "dynoflow/pipeline/keyframe_graph.h"
 #include "dynoflow/pipeline/object_backend.h"
 #include "dynoflow/tracking/object_estimator.h"
 
@@ -51,6 +52,9 @@ struct PipelineOptions {
   // With objects: the joint camera-object window bundle adjustment (pipeline/object_backend.h); the camera
   // trajectory and the object poses written are then its refined ones.
   ObjectBackendOptions backend;
+  // A global bundle adjustment over all keyframes when the run ends (pipeline/keyframe_graph.h); the
+  // written trajectory, object poses and static map are then its refined ones.
+  GlobalBaOptions global_ba;
   odometry::OdometryOptions odometry;
 
   Status Validate() const;
@@ -93,7 +97,10 @@ class Frontend {
   virtual cv::Mat LastBackwardFlow() const { return {}; }
   // The static landmarks the last pose rests on, and how the optimiser sees a frame (none: no such model).
   virtual std::vector<odometry::StaticObservation> LastStaticObservations() const { return {}; }
+  // The last frame's observations of landmarks when it was a keyframe (its own new landmarks included).
+  virtual std::vector<odometry::StaticObservation> LastKeyframeObservations() const { return {}; }
   virtual std::optional<optimization::CameraModel> Model() const { return std::nullopt; }
+  virtual std::optional<odometry::BundleSetup> GlobalBundleSetup() const { return std::nullopt; }
   // The static landmarks the tracker keeps now (world frame).
   virtual std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const { return {}; }
 };
@@ -117,9 +124,13 @@ class Pipeline {
   nlohmann::json MaskStats() const;
   // The object stage; nullptr when options.objects is off or the frontend is not vo.
   const ObjectStage* Objects() const { return objects_.get(); }
+  ObjectStage* MutableObjects() { return objects_.get(); }
   // Every static landmark seen at a keyframe, with its latest position (points on masked objects never
   // become landmarks), ordered by id.
   std::vector<Eigen::Vector3d> StaticMap() const;
+  // With global_ba.enabled: the global bundle adjustment over the keyframes so far, whose refined landmarks
+  // replace the static map's; nullopt otherwise.
+  std::optional<GlobalRefinement> RefineGlobally();
 
  private:
   io::SequenceInfo info_;
@@ -128,6 +139,7 @@ class Pipeline {
   std::unique_ptr<MaskSource> masks_;
   std::unique_ptr<ObjectStage> objects_;
   std::map<LandmarkId, Eigen::Vector3d> static_map_;
+  std::optional<KeyframeGraph> graph_;
   TimingStats timings_;
 };
 
@@ -148,6 +160,7 @@ struct RunSummary {
   size_t objects = 0;                // objects with a trajectory
   size_t static_points = 0;          // points in static_map.ply
   TimingStats timings;               // per stage, including "load"
+  nlohmann::json global_ba;          // the global bundle adjustment's counts (null when off)
 };
 
 // Runs the pipeline over `dataset` and writes into options.out_dir: camera_trajectory.tum,

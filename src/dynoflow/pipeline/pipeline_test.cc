@@ -202,6 +202,34 @@ TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
   EXPECT_GT(summary["timings_ms"]["object_backend"]["count"].get<int>(), 30);
 }
 
+// global_ba.enabled: the keyframes are refined together when the run ends and the outputs follow.
+TEST(PipelineTest, GlobalBundleAdjustmentRefinesTheWrittenTrajectory) {
+  test::TempDir dir;
+  synth::SynthOptions synth;
+  synth.preset = "indoor";
+  synth.frames = 25;
+  synth.seed = 3;
+  synth::WriteSequence(synth, dir.path() / "seq");
+  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
+  PipelineOptions options;
+  options.objects = true;
+  options.global_ba.enabled = true;
+  RunOptions run;
+  run.out_dir = dir.path() / "out";
+  RunSequence(*dataset, options, run);
+  const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
+  EXPECT_TRUE(summary["global_ba"]["solved"].get<bool>());
+  EXPECT_GE(summary["global_ba"]["keyframes"].get<int>(), 2);
+  EXPECT_GT(summary["global_ba"]["inliers"].get<int>(), 0.9 * summary["global_ba"]["observations"].get<int>());
+  const io::Trajectory est = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  const io::Trajectory gt = io::ReadTrajectory(run.out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  const Expected<eval::TrajectoryMetrics> camera = eval::ComputeTrajectoryMetrics(est, gt);
+  ASSERT_TRUE(camera.ok());
+  EXPECT_EQ(est.size(), 25u);
+  EXPECT_LT(camera->ate_rmse_m, 0.005);
+  EXPECT_FALSE(io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv").empty());
+}
+
 TEST(PipelineTest, OptionsFileOverridesTheKeysGivenAndReadsBackWhatWasWritten) {
   test::TempDir dir;
   const auto file = dir.path() / "dynoflow.yaml";
