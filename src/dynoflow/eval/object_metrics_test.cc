@@ -154,7 +154,8 @@ TEST(ObjectMetricsTest, MotionErrorsDoNotDependOnTheWorldOrigin) {
     gt.push_back(Gt(k, 1, Pose(far, rate * static_cast<double>(k))));
     est.push_back(Est(k, 1, Pose(far, (rate + extra) * static_cast<double>(k))));
   }
-  const ObjectErrors& o = ObjectWithId(ComputeObjectMetrics(gt, est), 1);
+  const ObjectMetrics m = ComputeObjectMetrics(gt, est);
+  const ObjectErrors& o = ObjectWithId(m, 1);
   EXPECT_NEAR(*o.motion_rot_mean_deg, 0.2, 1e-6);
   EXPECT_NEAR(*o.motion_trans_rmse_m, 0.0, 1e-9);
 }
