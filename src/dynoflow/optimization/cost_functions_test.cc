@@ -12,6 +12,7 @@
 
 #include "dynoflow/optimization/camera_model.h"
 #include "dynoflow/optimization/jacobian_check_test.h"
+#include "tests/support/kitti_rig.h"
 
 namespace dynoflow::optimization {
 namespace {
@@ -236,14 +237,7 @@ TEST(CameraModelTest, VirtualStereoRightUEncodesDepth) {
 
 // A constant offset in the model and the offset block give the same errors; only the right u moves.
 TEST(CameraModelTest, RightCxOffsetMovesTheRightObservationOnly) {
-  geometry::StereoRig rig;
-  rig.left.width = rig.right.width = 1242;
-  rig.left.height = rig.right.height = 375;
-  rig.left.fx = rig.left.fy = rig.right.fx = rig.right.fy = 718.856;
-  rig.left.cx = rig.right.cx = 607.193;
-  rig.left.cy = rig.right.cy = 185.216;
-  rig.T_l_r = SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.54, 0, 0));
-  const CameraModel model = CameraModel::Stereo(rig);
+  const CameraModel model = CameraModel::Stereo(dynoflow::test::KittiRig());
   const CameraModel shifted = model.WithRightCxOffset(0.7);
   EXPECT_DOUBLE_EQ(shifted.right.cx, model.right.cx + 0.7);
   EXPECT_DOUBLE_EQ(shifted.left.cx, model.left.cx);
@@ -254,7 +248,7 @@ TEST(CameraModelTest, RightCxOffsetMovesTheRightObservationOnly) {
   const Observation obs{uv, Eigen::Vector2d(model.RightU(uv.x(), p_c.z()), uv.y())};
   ASSERT_TRUE(UsesStereoCxOffset(model, obs));
   EXPECT_FALSE(UsesStereoCxOffset(model, Observation{uv, std::nullopt}));
-  EXPECT_FALSE(UsesStereoCxOffset(CameraModel::Mono(rig.left), obs));
+  EXPECT_FALSE(UsesStereoCxOffset(CameraModel::Mono(dynoflow::test::KittiRig().left), obs));
   ReprojectionErrors e = ComputeReprojectionErrors(shifted, T_w_c, T_w_c * p_c, obs);
   EXPECT_NEAR(e.left_px, 0.0, 1e-9);
   EXPECT_NEAR(e.right_px, 0.7, 1e-9);

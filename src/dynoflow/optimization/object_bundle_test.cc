@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "dynoflow/optimization/pose_errors_test.h"
+#include "tests/support/kitti_rig.h"
 
 namespace dynoflow::optimization {
 namespace {
@@ -97,16 +98,7 @@ void AddObjectTrack(Scene& s, const SE3d& T_w_o0, const SE3d& H) {
   for (size_t k = 1; k < s.cameras.size(); ++k) s.object.push_back(s.object.back() * H);
 }
 
-geometry::StereoRig KittiRig() {
-  geometry::StereoRig rig;
-  rig.left.width = rig.right.width = 1242;
-  rig.left.height = rig.right.height = 375;
-  rig.left.fx = rig.left.fy = rig.right.fx = rig.right.fy = 718.856;
-  rig.left.cx = rig.right.cx = 607.193;
-  rig.left.cy = rig.right.cy = 185.216;
-  rig.T_l_r = SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.54, 0, 0));
-  return rig;
-}
+using dynoflow::test::KittiRig;
 
 // The body-frame motion per frame of the car in DrivingScene: 0.9 m forward, turning at 0.03 rad.
 SE3d CarMotion() {

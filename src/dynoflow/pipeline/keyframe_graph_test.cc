@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/kitti_rig.h"
+
 namespace dynoflow::pipeline {
 namespace {
 
@@ -21,14 +23,7 @@ struct Drive {
   std::mt19937_64 rng{11};
 
   Drive() {
-    geometry::StereoRig rig;
-    rig.left.width = rig.right.width = 1242;
-    rig.left.height = rig.right.height = 375;
-    rig.left.fx = rig.left.fy = rig.right.fx = rig.right.fy = 718.856;
-    rig.left.cx = rig.right.cx = 607.19;
-    rig.left.cy = rig.right.cy = 185.22;
-    rig.T_l_r = SE3d(SO3d(), Eigen::Vector3d(0.54, 0, 0));
-    setup.model = optimization::CameraModel::Stereo(rig);
+    setup.model = optimization::CameraModel::Stereo(test::KittiRig());
     std::uniform_real_distribution<double> x(-12, 12), y(-3, 1.5), z(5, 40);
     for (int i = 0; i < 400; ++i) points.emplace_back(x(rng), y(rng), z(rng));
   }

@@ -9,6 +9,41 @@ namespace dynoflow::pipeline {
 
 using geometry::SE3d;
 
+namespace {
+
+// ObjectWindowBA, then once more without the observations that ended outside its 95 % gate (a followed
+// point that slid off its place, a depth from the background), started at the first solution.
+optimization::ObjectWindowResult SolveWithoutOutliers(const optimization::ObjectWindowProblem& problem,
+                                                      const optimization::CameraModel& model,
+                                                      const optimization::ObjectBundleOptions& ba) {
+  optimization::ObjectWindowResult solved = optimization::ObjectWindowBA(problem, model, ba);
+  if (!solved.report.usable) return solved;
+  optimization::ObjectWindowProblem inliers = problem;
+  inliers.observations.clear();
+  inliers.dynamic_observations.clear();
+  inliers.point_to_plane.clear();
+  for (size_t i = 0; i < problem.observations.size(); ++i) {
+    if (solved.static_inliers[i]) inliers.observations.push_back(problem.observations[i]);
+  }
+  for (size_t i = 0; i < problem.dynamic_observations.size(); ++i) {
+    if (solved.dynamic_inliers[i]) inliers.dynamic_observations.push_back(problem.dynamic_observations[i]);
+  }
+  for (size_t i = 0; i < problem.point_to_plane.size(); ++i) {
+    if (solved.point_to_plane_inliers[i]) inliers.point_to_plane.push_back(problem.point_to_plane[i]);
+  }
+  if (inliers.observations.size() + inliers.dynamic_observations.size() + inliers.point_to_plane.size() ==
+      problem.observations.size() + problem.dynamic_observations.size() + problem.point_to_plane.size()) {
+    return solved;
+  }
+  for (size_t i = 0; i < solved.frames.size(); ++i) inliers.frames[i].T_w_c = solved.frames[i].T_w_c;
+  for (size_t i = 0; i < solved.object_poses.size(); ++i) inliers.object_poses[i].T_w_o = solved.object_poses[i].T_w_o;
+  for (size_t i = 0; i < solved.object_points.size(); ++i) inliers.object_points[i].p_o = solved.object_points[i].p_o;
+  optimization::ObjectWindowResult again = optimization::ObjectWindowBA(inliers, model, ba);
+  return again.report.usable ? again : solved;
+}
+
+}  // namespace
+
 Status ObjectBackendOptions::Validate() const {
   if (window_frames < 2) return Status::Error("window_frames must be >= 2");
   if (!(pixel_sigma_px > 0.0)) return Status::Error("pixel_sigma_px must be > 0");
@@ -37,36 +72,7 @@ ObjectBackend::ObjectBackend(const ObjectBackendOptions& options) : options_(opt
   DYNOFLOW_CHECK(options.Validate().ok()) << options.Validate().message();
 }
 
-BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraModel& model) {
-  // The cameras and the static landmarks stay in the front end's world (its map fixes the gauge); an object
-  // seen in the previous frame starts from its refined pose there moved by the estimator's motion since.
-  std::map<ObjectId, SE3d> input_T_w_b;
-  for (const BackendObject& o : frame.objects) input_T_w_b[o.id] = o.T_w_b;
-  for (const BackendObject& o : frame.objects) {
-    if (!o.new_body_frame) continue;
-    for (BackendFrame& f : window_) std::erase_if(f.objects, [&](const BackendObject& p) { return p.id == o.id; });
-    prev_input_T_w_b_.erase(o.id);
-  }
-  if (!window_.empty()) {
-    for (BackendObject& o : frame.objects) {
-      const auto prev_input = prev_input_T_w_b_.find(o.id);
-      if (prev_input == prev_input_T_w_b_.end()) continue;
-      for (const BackendObject& p : window_.back().objects) {
-        if (p.id != o.id) continue;
-        o.estimator_motion = prev_input->second.inverse() * o.T_w_b;
-        o.T_w_b = p.T_w_b * *o.estimator_motion;
-      }
-    }
-  }
-  prev_input_T_w_b_ = std::move(input_T_w_b);
-  window_.push_back(std::move(frame));
-  while (static_cast<int>(window_.size()) > options_.window_frames) window_.pop_front();
-
-  BackendResult result;
-  result.T_w_c = window_.back().T_w_c;
-  for (const BackendObject& o : window_.back().objects) result.T_w_b[o.id] = o.T_w_b;
-  if (window_.size() < 3) return result;
-
+optimization::ObjectWindowProblem ObjectBackend::BuildProblem(std::set<ObjectId>* solved_objects) const {
   optimization::ObjectWindowProblem problem;
   // Static landmarks seen at least twice in the window, at their newest position.
   std::map<LandmarkId, int> static_count;
@@ -88,9 +94,7 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   for (const auto& [id, count] : static_count) {
     if (count >= 2) problem.landmarks.push_back({id, static_p_w.at(id), !options_.refine_landmarks});
   }
-  result.static_observations = static_cast<int>(problem.observations.size());
 
-  std::set<ObjectId> solved_objects;
   if (options_.dynamic_points) {
     // Object points seen at least twice; objects with enough of them, in at least two frames.
     std::map<std::pair<ObjectId, LandmarkId>, int> point_count;
@@ -132,9 +136,9 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
     std::map<ObjectId, int> poses_per_object;
     for (const optimization::ObjectPose& p : problem.object_poses) ++poses_per_object[p.object];
     for (const auto& [id, count] : poses_per_object) {
-      if (count >= 2) solved_objects.insert(id);
+      if (count >= 2) solved_objects->insert(id);
     }
-    auto unsolved = [&](ObjectId id) { return !solved_objects.contains(id); };
+    auto unsolved = [&](ObjectId id) { return !solved_objects->contains(id); };
     std::erase_if(problem.object_poses, [&](const optimization::ObjectPose& p) { return unsolved(p.object); });
     std::erase_if(problem.object_points, [&](const optimization::ObjectPoint& p) { return unsolved(p.object); });
     std::erase_if(problem.dynamic_observations,
@@ -155,6 +159,42 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
       }
     }
   }
+  return problem;
+}
+
+BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraModel& model) {
+  // The cameras and the static landmarks stay in the front end's world (its map fixes the gauge); an object
+  // seen in the previous frame starts from its refined pose there moved by the estimator's motion since.
+  std::map<ObjectId, SE3d> input_T_w_b;
+  for (const BackendObject& o : frame.objects) input_T_w_b[o.id] = o.T_w_b;
+  for (const BackendObject& o : frame.objects) {
+    if (!o.new_body_frame) continue;
+    for (BackendFrame& f : window_) std::erase_if(f.objects, [&](const BackendObject& p) { return p.id == o.id; });
+    prev_input_T_w_b_.erase(o.id);
+  }
+  if (!window_.empty()) {
+    for (BackendObject& o : frame.objects) {
+      const auto prev_input = prev_input_T_w_b_.find(o.id);
+      if (prev_input == prev_input_T_w_b_.end()) continue;
+      for (const BackendObject& p : window_.back().objects) {
+        if (p.id != o.id) continue;
+        o.estimator_motion = prev_input->second.inverse() * o.T_w_b;
+        o.T_w_b = p.T_w_b * *o.estimator_motion;
+      }
+    }
+  }
+  prev_input_T_w_b_ = std::move(input_T_w_b);
+  window_.push_back(std::move(frame));
+  while (static_cast<int>(window_.size()) > options_.window_frames) window_.pop_front();
+
+  BackendResult result;
+  result.T_w_c = window_.back().T_w_c;
+  for (const BackendObject& o : window_.back().objects) result.T_w_b[o.id] = o.T_w_b;
+  if (window_.size() < 3) return result;
+
+  std::set<ObjectId> solved_objects;
+  const optimization::ObjectWindowProblem problem = BuildProblem(&solved_objects);
+  result.static_observations = static_cast<int>(problem.observations.size());
   result.dynamic_observations = static_cast<int>(problem.dynamic_observations.size());
   if (problem.observations.empty() && problem.dynamic_observations.empty()) return result;
 
@@ -166,32 +206,7 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   ba.max_iterations = options_.max_iterations;
   ba.reprojection_to_point_to_plane_ratio = options_.reprojection_to_point_to_plane_ratio;
   ba.point_to_plane_sigma_m = options_.point_to_plane_sigma_m;
-  optimization::ObjectWindowResult solved = optimization::ObjectWindowBA(problem, model, ba);
-  // A second solve without the observations that ended outside the 95 % gate (a followed point that slid
-  // off its place, a depth from the background).
-  if (solved.report.usable) {
-    optimization::ObjectWindowProblem inliers = problem;
-    inliers.observations.clear();
-    inliers.dynamic_observations.clear();
-    inliers.point_to_plane.clear();
-    for (size_t i = 0; i < problem.point_to_plane.size(); ++i) {
-      if (solved.point_to_plane_inliers[i]) inliers.point_to_plane.push_back(problem.point_to_plane[i]);
-    }
-    for (size_t i = 0; i < problem.observations.size(); ++i) {
-      if (solved.static_inliers[i]) inliers.observations.push_back(problem.observations[i]);
-    }
-    for (size_t i = 0; i < problem.dynamic_observations.size(); ++i) {
-      if (solved.dynamic_inliers[i]) inliers.dynamic_observations.push_back(problem.dynamic_observations[i]);
-    }
-    if (inliers.observations.size() + inliers.dynamic_observations.size() + inliers.point_to_plane.size() <
-        problem.observations.size() + problem.dynamic_observations.size() + problem.point_to_plane.size()) {
-      for (size_t i = 0; i < solved.frames.size(); ++i) inliers.frames[i].T_w_c = solved.frames[i].T_w_c;
-      for (size_t i = 0; i < solved.object_poses.size(); ++i) inliers.object_poses[i].T_w_o = solved.object_poses[i].T_w_o;
-      for (size_t i = 0; i < solved.object_points.size(); ++i) inliers.object_points[i].p_o = solved.object_points[i].p_o;
-      const optimization::ObjectWindowResult again = optimization::ObjectWindowBA(inliers, model, ba);
-      if (again.report.usable) solved = again;
-    }
-  }
+  const optimization::ObjectWindowResult solved = SolveWithoutOutliers(problem, model, ba);
   if (!solved.report.usable) return result;
 
   // Refined poses back into the window.

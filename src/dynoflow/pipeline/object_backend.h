@@ -15,6 +15,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,9 @@ class ObjectBackend {
   BackendResult Add(BackendFrame frame, const optimization::CameraModel& model);
 
  private:
+  // The window's problem; `solved_objects` gets the objects with enough points in it.
+  optimization::ObjectWindowProblem BuildProblem(std::set<ObjectId>* solved_objects) const;
+
   ObjectBackendOptions options_;
   std::deque<BackendFrame> window_;  // poses are the latest refined values
   // The previous frame's object poses as the estimator gave them, to carry refinements into a new frame.

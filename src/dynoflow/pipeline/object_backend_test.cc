@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/kitti_rig.h"
+
 namespace dynoflow::pipeline {
 namespace {
 
@@ -25,14 +27,7 @@ struct Scene {
   std::mt19937_64 rng{7};
 
   Scene() {
-    geometry::StereoRig rig;
-    rig.left.width = rig.right.width = 1242;
-    rig.left.height = rig.right.height = 375;
-    rig.left.fx = rig.left.fy = rig.right.fx = rig.right.fy = 718.856;
-    rig.left.cx = rig.right.cx = 607.19;
-    rig.left.cy = rig.right.cy = 185.22;
-    rig.T_l_r = SE3d(SO3d(), Eigen::Vector3d(0.54, 0, 0));
-    model = optimization::CameraModel::Stereo(rig);
+    model = optimization::CameraModel::Stereo(test::KittiRig());
     std::uniform_real_distribution<double> x(-15, 15), y(-3, 1.5), z(8, 60), u(-1, 1);
     for (int i = 0; i < 300; ++i) landmarks.emplace_back(x(rng), y(rng), z(rng));
     // On the faces of a 4 x 1.4 x 1.8 m box, with the faces' outward normals.

@@ -109,28 +109,39 @@ TEST(PipelineTest, RunSequenceWritesOutputs) {
   EXPECT_LT((gt.poses[3].matrix() - ConstantMotionDataset::Pose(3).matrix()).norm(), 1e-6);
 }
 
+// A synthetic room (RGB-D, people walking through; seed 3) of `frames` frames in dir/seq, run with
+// `options` into dir/out.
+std::pair<RunSummary, RunOptions> RunIndoor(const test::TempDir& dir, int frames, const PipelineOptions& options) {
+  synth::SynthOptions synth;
+  synth.preset = "indoor";
+  synth.frames = frames;
+  synth.seed = 3;
+  synth::WriteSequence(synth, dir.path() / "seq");
+  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
+  RunOptions run;
+  run.out_dir = dir.path() / "out";
+  return {RunSequence(*dataset, options, run), run};
+}
+
+// The camera trajectory of a run against its ground truth.
+Expected<eval::TrajectoryMetrics> CameraMetrics(const std::filesystem::path& out_dir) {
+  const io::Trajectory est = io::ReadTrajectory(out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  const io::Trajectory gt = io::ReadTrajectory(out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  return eval::ComputeTrajectoryMetrics(est, gt);
+}
+
 // The visual odometry on a synthetic RGB-D room with people walking through it: the static map keeps no point
 // on the movers, and the (experimental) object stage writes trajectories for them.
 TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
   test::TempDir dir;
-  synth::SynthOptions synth;
-  synth.preset = "indoor";
-  synth.frames = 40;
-  synth.seed = 3;
-  synth::WriteSequence(synth, dir.path() / "seq");
-  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
   PipelineOptions options;
   options.objects = true;
-  RunOptions run;
-  run.out_dir = dir.path() / "out";
-  const RunSummary s = RunSequence(*dataset, options, run);
+  const auto [s, run] = RunIndoor(dir, 40, options);
   EXPECT_EQ(s.valid_poses, 40u);
   EXPECT_GE(s.objects, 2u);
 
   // Map points in the ground-truth world: the camera trajectory's SE3 alignment maps the estimate's world.
-  const io::Trajectory est = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const io::Trajectory gt = io::ReadTrajectory(run.out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const Expected<eval::TrajectoryMetrics> camera = eval::ComputeTrajectoryMetrics(est, gt);
+  const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir);
   ASSERT_TRUE(camera.ok());
   EXPECT_LT(camera->ate_rmse_m, 0.01);
   const std::vector<Eigen::Vector3d> map = io::ReadPly(run.out_dir / "static_map.ply");
@@ -174,22 +185,12 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
 // 0.40 deg without it).
 TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
   test::TempDir dir;
-  synth::SynthOptions synth;
-  synth.preset = "indoor";
-  synth.frames = 40;
-  synth.seed = 3;
-  synth::WriteSequence(synth, dir.path() / "seq");
-  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
   PipelineOptions options;
   options.objects = true;
   options.backend.enabled = true;
-  RunOptions run;
-  run.out_dir = dir.path() / "out";
-  const RunSummary s = RunSequence(*dataset, options, run);
+  const auto [s, run] = RunIndoor(dir, 40, options);
   EXPECT_EQ(s.valid_poses, 40u);
-  const io::Trajectory est = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const io::Trajectory gt = io::ReadTrajectory(run.out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const Expected<eval::TrajectoryMetrics> camera = eval::ComputeTrajectoryMetrics(est, gt);
+  const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir);
   ASSERT_TRUE(camera.ok());
   EXPECT_LT(camera->ate_rmse_m, 0.002);
   const eval::ObjectMetrics m =
@@ -205,27 +206,17 @@ TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
 // global_ba.enabled: the keyframes are refined together when the run ends and the outputs follow.
 TEST(PipelineTest, GlobalBundleAdjustmentRefinesTheWrittenTrajectory) {
   test::TempDir dir;
-  synth::SynthOptions synth;
-  synth.preset = "indoor";
-  synth.frames = 25;
-  synth.seed = 3;
-  synth::WriteSequence(synth, dir.path() / "seq");
-  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
   PipelineOptions options;
   options.objects = true;
   options.global_ba.enabled = true;
-  RunOptions run;
-  run.out_dir = dir.path() / "out";
-  RunSequence(*dataset, options, run);
+  const auto [s, run] = RunIndoor(dir, 25, options);
+  EXPECT_EQ(s.valid_poses, 25u);
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
   EXPECT_TRUE(summary["global_ba"]["solved"].get<bool>());
   EXPECT_GE(summary["global_ba"]["keyframes"].get<int>(), 2);
   EXPECT_GT(summary["global_ba"]["inliers"].get<int>(), 0.9 * summary["global_ba"]["observations"].get<int>());
-  const io::Trajectory est = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const io::Trajectory gt = io::ReadTrajectory(run.out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  const Expected<eval::TrajectoryMetrics> camera = eval::ComputeTrajectoryMetrics(est, gt);
+  const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir);
   ASSERT_TRUE(camera.ok());
-  EXPECT_EQ(est.size(), 25u);
   EXPECT_LT(camera->ate_rmse_m, 0.005);
   EXPECT_FALSE(io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv").empty());
 }
