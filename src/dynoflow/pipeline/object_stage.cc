@@ -25,8 +25,6 @@ constexpr double kRgbdNoisePerM = 1.425e-3;  // Kinect-like structured light, si
 // ones in the backend's window bundle adjustment.
 constexpr int kMaxInstancePoints = 400;
 constexpr int kMaxBackendPoints = 100;
-// Depth at sub-pixel positions: no interpolation across larger relative steps (perception::InterpolateDepth).
-constexpr double kMaxDepthStepRel = 0.05;
 
 tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, odometry::OdometryMode mode) {
   tracking::ObjectEstimatorOptions options;
@@ -126,7 +124,7 @@ std::optional<Eigen::Vector3d> ObjectStage::SurfaceNormal(const cv::Mat& depth, 
                                                          const Eigen::Vector3d& p_c) const {
   // From the points two pixels to either side, turned towards the camera.
   auto point = [&](const Eigen::Vector2d& q) -> std::optional<Eigen::Vector3d> {
-    const std::optional<double> z = perception::InterpolateDepth(depth, q, kMaxDepthStepRel);
+    const std::optional<double> z = perception::InterpolateDepth(depth, q, estimator_->options().max_depth_step_rel);
     if (!z) return std::nullopt;
     return info_.left.Unproject(q, *z);
   };
@@ -174,7 +172,7 @@ BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const In
     std::vector<BackendPointObservation>& points = b.objects[it->second].points;
     if (static_cast<int>(points.size()) >= kMaxBackendPoints) continue;
     const Eigen::Vector2d uv = p.uv.cast<double>();
-    const std::optional<double> z = perception::InterpolateDepth(depth, uv, kMaxDepthStepRel);
+    const std::optional<double> z = perception::InterpolateDepth(depth, uv, estimator_->options().max_depth_step_rel);
     if (!z) continue;
     optimization::Observation obs;
     obs.uv = uv;

@@ -367,10 +367,11 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
     }
     if (run.progress) run.progress(i + 1, n);
   }
+  nlohmann::json global_ba;  // the global bundle adjustment's counts (null when off)
   if (const std::optional<GlobalRefinement> refined = pipeline.RefineGlobally()) {
     for (Pose& p : poses) p.T_w_c = refined->corrections.at(p.id) * p.T_w_c;
     if (ObjectStage* objects = pipeline.MutableObjects()) objects->Correct(refined->corrections);
-    summary.global_ba = {{"solved", refined->solved},
+    global_ba = {{"solved", refined->solved},
                          {"keyframes", refined->keyframes},
                          {"observations", refined->observations},
                          {"inliers", refined->inliers},
@@ -423,7 +424,7 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
         {"objects", summary.objects},
         {"static_map_points", summary.static_points}}},
       {"timings_ms", summary.timings.ToJson()},
-      {"global_ba", summary.global_ba},
+      {"global_ba", global_ba},
       {"wall_s", summary.wall_s},
       {"warnings", summary.warnings},
   };

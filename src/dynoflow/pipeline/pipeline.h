@@ -12,7 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <opencv2/core.hpp>
 
 #include "dynoflow/common/ids.h"
@@ -160,7 +160,6 @@ struct RunSummary {
   size_t objects = 0;                // objects with a trajectory
   size_t static_points = 0;          // points in static_map.ply
   TimingStats timings;               // per stage, including "load"
-  nlohmann::json global_ba;          // the global bundle adjustment's counts (null when off)
 };
 
 // Runs the pipeline over `dataset` and writes into options.out_dir: camera_trajectory.tum,

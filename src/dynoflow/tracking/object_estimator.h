@@ -169,6 +169,7 @@ class ObjectEstimator {
   std::vector<ObjectEstimate> Process(const ObjectFrameInput& frame);
 
   size_t num_tracks() const { return tracks_.size(); }
+  const ObjectEstimatorOptions& options() const { return options_; }
 
  private:
   struct Sample {
