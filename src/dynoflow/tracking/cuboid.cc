@@ -8,7 +8,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
-#include <opencv2/imgproc.hpp>
 
 #include "dynoflow/common/check.h"
 
@@ -56,32 +55,65 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> QuantileBox(const std::vector<Eigen:
   return {lo, hi};
 }
 
-// Yaw (about the ground frame's y) of the longer side of the minimum-area rectangle around the selected
-// points projected on the ground, with a non-negative component along the ground x axis.
-double MinAreaRectYaw(const std::vector<Eigen::Vector3d>& points_g, const std::vector<bool>& selected) {
-  // Centred so that float coordinates keep their precision far from the origin.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  int n = 0;
+// Yaw (about the ground frame's y) of the longer side of the ground rectangle whose edges the selected
+// points lie closest to, with a non-negative component along the ground x axis. Depth points lie on the
+// faces a camera sees, so seen from a corner they form an L on the ground; the minimum-area rectangle
+// cannot tell that L's rectangle from the one along the L's hypotenuse (a right triangle has the same
+// area in both), while the edge closeness can: the closeness criterion of L-shape fitting (Zhang et al.,
+// "Efficient L-shape fitting for vehicle detection using laser scanners", 2017). Each yaw in [0, 90 deg)
+// scores sum_i 1 / max(d_i, floor_m), d_i the distance of point i to the nearest edge of the points'
+// bounding rectangle at that yaw; a 1 deg search, then 0.05 deg around the best. At most ~1000 points
+// (evenly strided) are scored.
+double EdgeClosenessYaw(const std::vector<Eigen::Vector3d>& points_g, const std::vector<bool>& selected,
+                        double floor_m) {
+  std::vector<Eigen::Vector2d> ground;
   for (size_t i = 0; i < points_g.size(); ++i) {
-    if (selected[i]) {
-      mean += points_g[i];
-      ++n;
+    if (selected[i]) ground.emplace_back(points_g[i].x(), points_g[i].z());
+  }
+  DYNOFLOW_CHECK(!ground.empty());
+  const size_t stride = std::max<size_t>(1, ground.size() / 1000);
+  if (stride > 1) {
+    size_t k = 0;
+    for (size_t i = 0; i < ground.size(); i += stride) ground[k++] = ground[i];
+    ground.resize(k);
+  }
+  std::vector<double> c1(ground.size()), c2(ground.size());
+  const auto score = [&](double theta) {
+    // Rectangle axes e1 = (cos, -sin) (Exp(yaw e_y) e_x on the ground's (x, z)) and e2 perpendicular.
+    const Eigen::Vector2d e1(std::cos(theta), -std::sin(theta)), e2(-e1.y(), e1.x());
+    for (size_t i = 0; i < ground.size(); ++i) {
+      c1[i] = ground[i].dot(e1);
+      c2[i] = ground[i].dot(e2);
     }
-  }
-  DYNOFLOW_CHECK_GT(n, 0);
-  mean /= n;
-  std::vector<cv::Point2f> ground;
-  for (size_t i = 0; i < points_g.size(); ++i) {
-    if (!selected[i]) continue;
-    ground.emplace_back(static_cast<float>(points_g[i].x() - mean.x()), static_cast<float>(points_g[i].z() - mean.z()));
-  }
-  cv::Point2f corners[4];
-  cv::minAreaRect(ground).points(corners);
-  const cv::Point2f e1 = corners[1] - corners[0], e2 = corners[2] - corners[1];
-  cv::Point2f d = (e1.dot(e1) >= e2.dot(e2)) ? e1 : e2;
-  if (d.x < 0 || (d.x == 0 && d.y > 0)) d = -d;
-  // Exp(yaw e_y) e_x = (cos yaw, 0, -sin yaw).
-  return std::atan2(-static_cast<double>(d.y), static_cast<double>(d.x));
+    const auto [lo1, hi1] = std::minmax_element(c1.begin(), c1.end());
+    const auto [lo2, hi2] = std::minmax_element(c2.begin(), c2.end());
+    double sum = 0.0;
+    for (size_t i = 0; i < ground.size(); ++i) {
+      const double d1 = std::min(*hi1 - c1[i], c1[i] - *lo1), d2 = std::min(*hi2 - c2[i], c2[i] - *lo2);
+      sum += 1.0 / std::max(std::min(d1, d2), floor_m);
+    }
+    return std::pair{sum, (*hi1 - *lo1) >= (*hi2 - *lo2)};
+  };
+  double best_theta = 0.0, best_score = -1.0;
+  bool best_e1_longer = true;
+  const auto search = [&](double from, double to, double step) {
+    for (double theta = from; theta < to + 1e-12; theta += step) {
+      const auto [value, e1_longer] = score(theta);
+      if (value > best_score) {
+        best_score = value;
+        best_theta = theta;
+        best_e1_longer = e1_longer;
+      }
+    }
+  };
+  const double deg = kPi / 180.0;
+  search(0.0, 89.0 * deg, deg);
+  search(best_theta - deg, best_theta + deg, 0.05 * deg);
+  // The longer side is x; of its two directions the one with a non-negative ground x component.
+  double yaw = best_e1_longer ? best_theta : best_theta + kPi / 2.0;
+  Eigen::Vector2d d(std::cos(yaw), -std::sin(yaw));
+  if (d.x() < 0 || (d.x() == 0 && d.y() > 0)) d = -d;
+  return std::atan2(-d.y(), d.x());
 }
 
 // The monocular fit: a cuboid standing on the ground at ground-frame position (a, b) of its centre (the
@@ -251,6 +283,7 @@ Eigen::Matrix3d GroundYawRotation(const Eigen::Vector3d& up_x, double yaw) {
 Status PointCuboidOptions::Validate() const {
   if (!(percentile >= 0.0 && percentile < 0.5)) return Status::Error("percentile must be in [0, 0.5)");
   if (min_points < 3) return Status::Error("min_points must be >= 3");
+  if (!(edge_closeness_floor_m > 0)) return Status::Error("edge_closeness_floor_m must be > 0");
   return Status::Ok();
 }
 
@@ -275,11 +308,11 @@ Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x,
     }
     yaw = std::atan2(-h.z(), h.x());  // Exp(yaw e_y) e_x = (cos yaw, 0, -sin yaw)
   } else {
-    // The minimum-area rectangle is not robust: fit it, keep the points inside the quantile box at its yaw
+    // Outliers move the rectangle's edges: fit it, keep the points inside the quantile box at its yaw
     // (grown by 10 %), and fit again on those.
     std::vector<bool> inlier(points_g.size(), true);
     for (int pass = 0; pass < 3; ++pass) {
-      yaw = MinAreaRectYaw(points_g, inlier);
+      yaw = EdgeClosenessYaw(points_g, inlier, options.edge_closeness_floor_m);
       if (pass == 2) break;
       const auto [lo, hi] = QuantileBox(points_g, yaw, options.percentile);
       const Eigen::Vector3d margin = 0.1 * (hi - lo);

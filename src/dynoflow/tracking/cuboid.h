@@ -47,13 +47,17 @@ struct PointCuboidOptions {
   // outliers do not inflate the box.
   double percentile = 0.01;
   int min_points = 8;
+  // Without a heading the yaw is the one whose rectangle edges the points lie closest to; distances below
+  // this floor (about the depth noise) count as on the edge.
+  double edge_closeness_floor_m = 0.02;
 
   Status Validate() const;
 };
 
 // A ground-aligned cuboid around 3D points of one object (frame x, metres), with `up_x` the unit ground
 // normal pointing up in that frame. Yaw: along `heading_x` (e.g. the motion direction) when given, else the
-// longer side of the minimum-area rectangle of the points projected on the ground (then x is chosen with a
+// longer side of the ground rectangle whose edges the points projected on the ground lie closest to (L-shape
+// fitting: seen from a corner, the points of the two seen faces form an L) (then x is chosen with a
 // non-negative component along the ground frame's x axis: a box without heading is symmetric). Fails with
 // fewer than min_points points or a heading along the normal.
 Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x, const Eigen::Vector3d& up_x,

@@ -131,6 +131,40 @@ TEST(CuboidTest, FitToNoisySurfacePointsRecoversBox) {
   }
 }
 
+// Seen from a corner, only two faces have points: an L on the ground. Its rectangle and the one along the
+// L's hypotenuse have the same area (a right triangle's), so the minimum-area rectangle may pick either;
+// the edge closeness finds the box.
+TEST(CuboidTest, FitToTwoSeenFacesFindsTheLShape) {
+  std::mt19937 rng(5);
+  const Eigen::Vector3d up_c(0, -1, 0);
+  const Eigen::Vector3d size(3.0, 1.5, 1.4);
+  for (const double yaw : {0.5, 0.8, 1.2, -0.7, 2.0}) {
+    SCOPED_TRACE(yaw);
+    const SE3d T_c_o(GroundYawRotation(up_c, yaw), Eigen::Vector3d(1.0, 0.5, 8.0));
+    // Keep the faces whose outward normal points towards the camera (at the origin).
+    std::vector<Eigen::Vector3d> seen;
+    for (const Eigen::Vector3d& p : SurfacePoints(T_c_o, size, 4000, 0.01, rng)) {
+      const Eigen::Vector3d p_o = T_c_o.inverse() * p;
+      const Eigen::Vector3d half(size.x() / 2, size.z() / 2, size.y() / 2);
+      int face = 0;
+      for (int k = 1; k < 3; ++k) {
+        if (std::abs(std::abs(p_o[k]) - half[k]) < std::abs(std::abs(p_o[face]) - half[face])) face = k;
+      }
+      if (face == 1) continue;  // top and bottom
+      Eigen::Vector3d n_o = Eigen::Vector3d::Zero();
+      n_o[face] = p_o[face] > 0 ? 1.0 : -1.0;
+      if ((T_c_o.so3() * n_o).dot(-p) > 0) seen.push_back(p);
+    }
+    const Expected<Cuboid> fit = FitCuboidToPoints(seen, up_c);
+    ASSERT_TRUE(fit.ok()) << fit.status().message();
+    const Eigen::Vector3d x_fit = fit->T_x_o.so3() * Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d x_true = T_c_o.so3() * Eigen::Vector3d::UnitX();
+    EXPECT_GT(std::abs(x_fit.dot(x_true)), std::cos(1.0 * kPi / 180));
+    EXPECT_LT((fit->size - size).cwiseAbs().maxCoeff(), 0.1) << fit->size.transpose();
+    EXPECT_LT((fit->T_x_o.translation() - T_c_o.translation()).norm(), 0.1);
+  }
+}
+
 TEST(CuboidTest, FitToPointsNeedsEnoughPoints) {
   const std::vector<Eigen::Vector3d> few(5, Eigen::Vector3d(1, 2, 3));
   EXPECT_FALSE(FitCuboidToPoints(few, Eigen::Vector3d(0, -1, 0)).ok());
