@@ -1,8 +1,10 @@
 #include "dynoflow/tracking/object_estimator.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <set>
 #include <unordered_map>
@@ -41,26 +43,60 @@ int LabelAt(const cv::Mat& mask, const Vector2d& uv) {
   return mask.at<int32_t>(static_cast<int>(r), static_cast<int>(c));
 }
 
-// Sides of a ground-aligned box (frame x) shorter than the class prior were not seen whole: the seen face
-// is the one towards the camera (centre camera_x), so the box grows away from it. Only the ground axes
-// (length x and width z) are completed; a side whose slab contains the camera was seen across its extent.
-void CompleteWithPrior(Cuboid& cuboid, const Vector3d& camera_x, const Vector3d& prior_lwh) {
-  const Vector3d c_o = cuboid.T_x_o.inverse() * camera_x;
+// How the camera saw an object's box (frame x of the fit) in this frame.
+struct BoxView {
+  Vector3d camera_x;      // camera centre
+  double depth_sigma_m;   // depth noise at the object
+  bool cut_top = false, cut_bottom = false;
+  std::optional<Vector3d> cut_side_x;  // unit direction in which the object leaves the image at its left or right
+};
+
+// Sides of a ground-aligned box shorter than the class prior are grown to it unless they were seen whole
+// in this view or, as `seen_whole` (length, width, height; updated) says, in an earlier one.
+// A ground side (length: axis x, size 0; width: axis z, size 1) is seen whole when the camera sees the face
+// that spans it, at more than `min_view_angle_rad` from grazing, the depth noise is below `max_noise_ratio`
+// of the prior side, and the side does not run towards an image border (left or right) that cuts the
+// object: then the measured extent is the object's, even when it is shorter than the prior. Seen face-on
+// (from within the other side's slab), through noisy depth or cut by the image, a side is grown: towards
+// the cut when it runs that way, else away from the camera (from within its own slab there is no away,
+// and it stays). The height (axis y, down; size 2) is seen whole unless the image cuts the object at the
+// top or bottom; it grows beyond the cut (both ways when cut at both).
+void CompleteWithPrior(Cuboid& cuboid, const Vector3d& prior_lwh, const BoxView& view, double min_view_angle_rad,
+                       double max_noise_ratio, std::array<bool, 3>& seen_whole) {
+  const Eigen::Matrix3d R_o_x = cuboid.T_x_o.so3().inverse().matrix();
+  const Vector3d c_o = cuboid.T_x_o.inverse() * view.camera_x;
+  const std::optional<Vector3d> cut_o =
+      view.cut_side_x ? std::optional<Vector3d>(R_o_x * *view.cut_side_x) : std::nullopt;
+  const double min_offset = std::sin(min_view_angle_rad) * c_o.norm();
   Vector3d shift_o = Vector3d::Zero();
-  // Object axis 0 is the length (size 0), axis 2 the width (size 1).
-  for (const auto& [axis, size_index] : {std::pair{0, 0}, std::pair{2, 1}}) {
+  Vector3d size = cuboid.size;
+  for (const auto& [axis, size_index, face_axis, face_size] : {std::array{0, 0, 2, 1}, std::array{2, 1, 0, 0}}) {
     const double extent = cuboid.size(size_index), prior = prior_lwh(size_index);
-    if (!(extent < prior)) continue;
-    const double half = extent / 2.0, grow = prior - extent;
-    if (c_o(axis) > half) {
-      shift_o(axis) = -grow / 2.0;
-    } else if (c_o(axis) < -half) {
-      shift_o(axis) = grow / 2.0;
+    // The face spanning this side lies across the other ground axis; the camera sees it from outside that
+    // axis's slab.
+    const bool face_seen = std::abs(c_o(face_axis)) - cuboid.size(face_size) / 2.0 > min_offset;
+    // The image cuts the sides that run towards the cut (both at 45 degrees).
+    const bool cut = cut_o && std::abs((*cut_o)(axis)) >= 0.5;
+    if (face_seen && view.depth_sigma_m <= max_noise_ratio * prior && !cut) seen_whole[size_index] = true;
+    if (seen_whole[size_index] || !(extent < prior)) continue;
+    double direction = 0.0;
+    if (cut) {
+      direction = (*cut_o)(axis) > 0 ? 1.0 : -1.0;
+    } else if (std::abs(c_o(axis)) > extent / 2.0) {
+      direction = c_o(axis) > 0 ? -1.0 : 1.0;
     } else {
       continue;
     }
-    cuboid.size(size_index) = prior;
+    shift_o(axis) = direction * (prior - extent) / 2.0;
+    size(size_index) = prior;
   }
+  if (!view.cut_top && !view.cut_bottom) seen_whole[2] = true;
+  if (!seen_whole[2] && cuboid.size.z() < prior_lwh.z()) {
+    const double half_grow = (prior_lwh.z() - cuboid.size.z()) / 2.0;
+    shift_o.y() = view.cut_top == view.cut_bottom ? 0.0 : (view.cut_bottom ? half_grow : -half_grow);
+    size.z() = prior_lwh.z();
+  }
+  cuboid.size = size;
   cuboid.T_x_o.translation() += cuboid.T_x_o.so3() * shift_o;
 }
 
@@ -75,6 +111,11 @@ Status ObjectEstimatorOptions::Validate() const {
     return Status::Error("need 0 < min_depth_band_m <= max_depth_band_m");
   }
   if (!(max_depth_step_rel > 0)) return Status::Error("max_depth_step_rel must be > 0");
+  if (!(seen_side_min_view_angle_deg >= 0 && seen_side_min_view_angle_deg < 90)) {
+    return Status::Error("seen_side_min_view_angle_deg must be in [0, 90)");
+  }
+  if (!(seen_side_max_noise_ratio >= 0)) return Status::Error("seen_side_max_noise_ratio must be >= 0");
+  if (cut_border_px < 0) return Status::Error("cut_border_px must be >= 0");
   if (const Status s = noise.Validate(); !s.ok()) return Status::Error("noise: " + s.message());
   if (!noise.uses_depth()) return Status::Error("noise must have a depth model (stereo or RGB-D)");
   if (!(inlier_probability > 0 && inlier_probability < 1)) return Status::Error("inlier_probability must be in (0, 1)");
@@ -116,10 +157,19 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
                                                                                    const cv::Mat& depth) const {
   // Areas first, so that large objects get a coarser grid.
   std::unordered_map<int32_t, int> area;
+  std::unordered_map<int32_t, ImageCut> cut;
+  const int border = options_.cut_border_px;
   for (int r = 0; r < mask.rows; ++r) {
     const int32_t* m = mask.ptr<int32_t>(r);
+    const bool top = r <= border, bottom = r >= mask.rows - 1 - border;
     for (int c = 0; c < mask.cols; ++c) {
-      if (m[c] > 0) ++area[m[c]];
+      if (m[c] <= 0) continue;
+      ++area[m[c]];
+      ImageCut& k = cut[m[c]];
+      k.top |= top;
+      k.bottom |= bottom;
+      k.left |= c <= border;
+      k.right |= c >= mask.cols - 1 - border;
     }
   }
   std::unordered_map<int32_t, int> stride;
@@ -154,6 +204,7 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
                                    options_.max_depth_band_m);
     ObjectSamples o;
     o.band = {z_med - band, z_med + band};
+    o.cut = cut[static_cast<int32_t>(id.value())];
     for (const Sample& s : samples) {
       if (o.band.Contains(s.z)) o.samples.push_back(s);
     }
@@ -293,7 +344,8 @@ SE3d ObjectEstimator::PlanarMotion(const SE3d& H_w, const Vector3d& up_w, const 
 
 std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& points_x, const Vector3d& up_x,
                                               const std::optional<Vector3d>& heading, io::ObjectClass cls,
-                                              const Vector3d& camera_x) const {
+                                              const SE3d& T_x_c, ImageCut cut,
+                                              std::array<bool, 3>& seen_whole) const {
   auto fit = FitCuboidToPoints(points_x, up_x, heading, options_.cuboid);
   if (!fit.ok()) return std::nullopt;
   Cuboid box = *fit;
@@ -309,7 +361,14 @@ std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& point
       if (turned.ok()) box = *turned;
     }
   }
-  CompleteWithPrior(box, camera_x, prior->size);
+  BoxView view;
+  view.camera_x = T_x_c.translation();
+  view.depth_sigma_m = options_.noise.DepthSigma((box.T_x_o.translation() - view.camera_x).norm());
+  view.cut_top = cut.top;
+  view.cut_bottom = cut.bottom;
+  if (cut.left != cut.right) view.cut_side_x = T_x_c.so3() * Vector3d(cut.right ? 1.0 : -1.0, 0.0, 0.0);
+  CompleteWithPrior(box, prior->size, view, options_.seen_side_min_view_angle_deg * std::numbers::pi / 180.0,
+                    options_.seen_side_max_noise_ratio, seen_whole);
   return box;
 }
 
@@ -399,7 +458,7 @@ void ObjectEstimator::AddToModel(Track& track, const std::vector<Vector3d>& p_c,
   }
 }
 
-void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c) const {
+void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c, ImageCut cut) const {
   const std::vector<Vector3d> points_b = ModelPoints(track);
 
   std::optional<Vector3d> motion_heading;
@@ -416,8 +475,11 @@ void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c) const {
     heading = motion_heading;
     track.heading_from_motion = true;
   }
-  const auto fit = FitBox(points_b, track.up_b, heading, track.cls, track.T_w_b.inverse() * T_w_c.translation());
+  std::array<bool, 3> seen_whole = keep_orientation ? track.side_seen_whole : std::array<bool, 3>{};
+  const auto fit =
+      FitBox(points_b, track.up_b, heading, track.cls, track.T_w_b.inverse() * T_w_c, cut, seen_whole);
   if (!fit) return;
+  if (keep_orientation) track.side_seen_whole = seen_whole;
   Cuboid box = *fit;
   if (keep_orientation) {
     box.T_x_o.so3() = track.T_b_o.so3();
@@ -435,7 +497,7 @@ void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c) const {
 }
 
 ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cls, const std::vector<Vector3d>& p_c,
-                                                 const SE3d& T_w_c, TimeNs t_ns) const {
+                                                 const SE3d& T_w_c, TimeNs t_ns, ImageCut cut) const {
   Track track;
   track.id = id;
   track.cls = cls;
@@ -445,7 +507,8 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
   p_w.reserve(p_c.size());
   for (const Vector3d& p : p_c) p_w.push_back(T_w_c * p);
   // The body frame is the first box: ground-aligned, origin at its centre.
-  if (const auto box = FitBox(p_w, up_w, std::nullopt, cls, T_w_c.translation())) {
+  std::array<bool, 3> seen_whole{};  // not kept: the box may still turn
+  if (const auto box = FitBox(p_w, up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
     track.T_w_b = box->T_x_o;
     track.size = box->size;
   } else {
@@ -567,14 +630,14 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
         } else {
           track.filter.Update(track.T_w_b, frame.t_ns);
         }
-        UpdateBox(track, frame.T_w_c);
+        UpdateBox(track, frame.T_w_c, samples.cut);
       } else {
         // Seen, but neither tracked nor aligned to its model: predicted like a lost object (below).
         continue;
       }
     }
     if (it == tracks_.end()) {
-      it = tracks_.emplace(id, NewTrack(id, cls, p_c, frame.T_w_c, frame.t_ns)).first;
+      it = tracks_.emplace(id, NewTrack(id, cls, p_c, frame.T_w_c, frame.t_ns, samples.cut)).first;
       observation = ObjectObservation::kNew;
     }
     Track& track = it->second;

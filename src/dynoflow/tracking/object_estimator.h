@@ -105,7 +105,12 @@ struct ObjectEstimatorOptions {
   int max_model_points = 6000;         // voxels; later points only update existing voxels
   std::optional<Eigen::Vector3d> up_w;  // unit ground normal (up) in the world; default: the camera's -y axis
   PointCuboidOptions cuboid;
-  bool complete_with_size_prior = true;  // extend sides shorter than the class prior away from the camera
+  bool complete_with_size_prior = true;  // extend sides shorter than the class prior away from the camera,
+  // unless they were seen whole: the camera sees the face spanning the side at more than this angle from
+  // grazing, with the depth noise at the object below this share of the prior side.
+  double seen_side_min_view_angle_deg = 10.0;
+  double seen_side_max_noise_ratio = 0.25;
+  int cut_border_px = 2;  // an instance this close to an image border is cut by the image there
   double min_heading_displacement_m = 0.5;  // accumulated motion (m) before the heading follows it
   int confirm_frames = 3;              // frames measured before the box orientation is fixed
   double max_centre_shift_m = 0.02;    // per frame, once confirmed
@@ -180,9 +185,15 @@ class ObjectEstimator {
     double lo = 0.0, hi = 0.0;
     bool Contains(double z) const { return z >= lo && z <= hi; }
   };
+  // Which image borders the instance reaches (within cut_border_px): the object goes on beyond the image
+  // there, and the box sides running that way were not seen whole.
+  struct ImageCut {
+    bool top = false, bottom = false, left = false, right = false;
+  };
   struct ObjectSamples {
     std::vector<Sample> samples;  // inside the depth band
     DepthBand band;
+    ImageCut cut;
   };
   struct Voxel {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -198,6 +209,9 @@ class ObjectEstimator {
     Eigen::Vector3d displacement_b = Eigen::Vector3d::Zero();  // summed body-frame translations
     bool heading_from_motion = false;  // the box x axis was set along the motion direction
     bool orientation_fixed = false;
+    // Box sides (length, width, height) seen whole once: the accumulated points span them, and the class
+    // prior no longer completes them. Only kept once the orientation is fixed (before, the axes may turn).
+    std::array<bool, 3> side_seen_whole{false, false, false};
     std::map<std::array<int, 3>, Voxel> model;
     ObjectMotionFilter filter;
     int frames_measured = 0;
@@ -220,20 +234,22 @@ class ObjectEstimator {
                               const std::vector<int>& inliers, const geometry::SE3d& T_w_c_prev,
                               const geometry::SE3d& T_w_c) const;
   // A ground-aligned box around points_x (frame x): along `heading` when given, else the minimum-area
-  // rectangle's axes, with its longer side taken as the width when that fits the class prior better;
+  // edge-closeness rectangle's axes, with its longer side taken as the width when that fits the class prior better;
   // completed with the class prior away from the camera centre camera_x.
+  // Sides cut by the image grow beyond the cut. T_x_c: the camera in frame x. Sides marked in `seen_whole`
+  // (length, width, height) keep their measured extent; those seen whole in this view are marked.
   std::optional<Cuboid> FitBox(const std::vector<Eigen::Vector3d>& points_x, const Eigen::Vector3d& up_x,
                                const std::optional<Eigen::Vector3d>& heading, io::ObjectClass cls,
-                               const Eigen::Vector3d& camera_x) const;
+                               const geometry::SE3d& T_x_c, ImageCut cut, std::array<bool, 3>& seen_whole) const;
   // T_b_c aligning camera points to the track's model from T_b_c_init; nullopt when it does not fit.
   std::optional<geometry::SE3d> AlignToModel(const Track& track, const std::vector<Eigen::Vector3d>& p_c,
                                              const geometry::SE3d& T_b_c_init, int* num_inliers,
                                              double* rmse_m) const;
   static std::vector<Eigen::Vector3d> ModelPoints(const Track& track);  // voxel means, body frame
   void AddToModel(Track& track, const std::vector<Eigen::Vector3d>& p_c, const geometry::SE3d& T_w_c) const;
-  void UpdateBox(Track& track, const geometry::SE3d& T_w_c) const;
+  void UpdateBox(Track& track, const geometry::SE3d& T_w_c, ImageCut cut) const;
   Track NewTrack(ObjectId id, io::ObjectClass cls, const std::vector<Eigen::Vector3d>& p_c,
-                 const geometry::SE3d& T_w_c, TimeNs t_ns) const;
+                 const geometry::SE3d& T_w_c, TimeNs t_ns, ImageCut cut) const;
   ObjectEstimate MakeEstimate(const Track& track, const geometry::SE3d& T_w_b, TimeNs t_ns,
                               ObjectObservation observation) const;
 

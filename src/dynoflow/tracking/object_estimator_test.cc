@@ -179,6 +179,44 @@ TEST(ObjectEstimatorTest, BoxMovedByKnownMotionGivesThatMotion) {
   }
 }
 
+// A car smaller than the class prior (3.0 x 1.5 m against 3.88 x 1.63 m). Seen from a corner, both side
+// faces are seen whole and the box keeps the measured sides; seen face-on from behind, the length is hidden
+// behind the back face and grown to the prior, away from the camera; with depth too noisy to trust at that
+// range (stereo at 25 m), a corner view is completed as well.
+TEST(ObjectEstimatorTest, SidesSeenWholeAreNotGrownToTheClassPrior) {
+  BoxScene scene;
+  scene.size_lwh = Vector3d(3.0, 1.5, 1.4);
+  const auto first_box = [&](const SE3d& T_w_o, const perception::NoiseModel& noise) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.noise = noise;
+    ObjectEstimator estimator(scene.camera, o);
+    const auto e = estimator.Process(scene.Render(0, SE3d(), T_w_o));
+    EXPECT_EQ(e.size(), 1u);
+    return e.empty() ? ObjectState{} : e[0].state;
+  };
+  const perception::NoiseModel rgbd = ObjectEstimatorOptions().noise;
+
+  const SE3d corner = Yaw(0.6, Vector3d(1.0, 0.5, 8.0));
+  const ObjectState seen_whole = first_box(corner, rgbd);
+  // The 1 % quantiles trim the far end of the obliquely seen short face (fewer points): up to ~0.1 m.
+  EXPECT_NEAR(seen_whole.size.x(), 3.0, 0.15);
+  EXPECT_NEAR(seen_whole.size.y(), 1.5, 0.15);
+  EXPECT_LT(seen_whole.size.y(), 1.55);  // not the prior's 1.63
+  EXPECT_LT((seen_whole.T_w_o.translation() - corner.translation()).norm(), 0.1);
+
+  // From behind: the box x axis points away from the camera.
+  const SE3d behind = Yaw(-M_PI / 2, Vector3d(0.0, 0.5, 8.0));
+  const ObjectState face_on = first_box(behind, rgbd);
+  EXPECT_NEAR(face_on.size.x(), 3.88, 0.05);
+  EXPECT_NEAR(face_on.size.y(), 1.5, 0.1);
+  // Grown away from the camera: the centre lies behind the back face at 8 - 1.5 m by half the prior.
+  EXPECT_NEAR(face_on.T_w_o.translation().z(), 8.0 - 1.5 + 3.88 / 2, 0.1);
+
+  const SE3d far_corner = Yaw(0.6, Vector3d(3.0, 0.5, 25.0));
+  const ObjectState noisy = first_box(far_corner, perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54));
+  EXPECT_NEAR(noisy.size.x(), 3.88, 0.05);
+}
+
 // A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
 // finds on the few points of a distant car) is predicted, not tracked; a person may turn that fast.
 TEST(ObjectEstimatorTest, ImplausibleTurnOfAVehicleIsRejected) {
@@ -430,10 +468,10 @@ TEST(ObjectEstimatorSynthTest, DrivingExactInputs) {
   const SequenceScores s = RunSequence(seq, SynthOptions(seq));
   Report("driving exact", s);
   ASSERT_EQ(s.centre.num_objects_in_medians, 10);
-  // Motion meets the system targets. The centre ATE does not (0.350 m reached, target 0.15 m): most of the
+  // Motion meets the system targets. The centre ATE does not (0.329 m reached, target 0.15 m): most of the
   // ten cars are parked 15-120 m ahead and seen only from behind or in front (a single face), so the box
   // centre rests on the class size prior (3.88 m vs 4.3-4.4 m cars) and on the yaw of a face seen edge-on.
-  EXPECT_LE(*s.centre.median_centre_ate_m, 0.38);
+  EXPECT_LE(*s.centre.median_centre_ate_m, 0.36);
   EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.05);
   EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
   EXPECT_GE(MostlyMatched(s.centre), 9);  // all but one (id 33, 1.6 m off, mostly beyond the 2 m gate)
@@ -444,11 +482,11 @@ TEST(ObjectEstimatorSynthTest, DrivingNoisyStereoDepth) {
   const SequenceScores s = RunSequence(seq, SynthOptions(seq, 0.25), 0.25);
   Report("driving noisy depth", s);
   ASSERT_GE(s.centre.num_objects_in_medians, 9);
-  // Reached, not the targets (1.33 m, 0.353 m/frame, 0.277 deg/frame): stereo depth noise grows with z^2
+  // Reached, not the targets (1.23 m, 0.121 m/frame, 0.161 deg/frame): stereo depth noise grows with z^2
   // (0.25 px gives sigma_z = 0.26 m at 20 m, 4 m at 80 m) and several cars here are 50-120 m away; the
   // nearer cars 29, 30 and 41 stay at 0.04-0.06 m/frame.
-  EXPECT_LE(*s.centre.median_centre_ate_m, 1.45);
-  EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.40);
+  EXPECT_LE(*s.centre.median_centre_ate_m, 1.35);
+  EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.15);
   EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
   EXPECT_GE(MostlyMatched(s.centre), 6);
 }
@@ -458,7 +496,7 @@ TEST(ObjectEstimatorSynthTest, IndoorExactInputs) {
   const SequenceScores s = RunSequence(seq, SynthOptions(seq));
   Report("indoor exact", s);
   ASSERT_EQ(s.centre.num_objects_in_medians, 3);
-  EXPECT_LE(*s.centre.median_centre_ate_m, 0.15);
+  EXPECT_LE(*s.centre.median_centre_ate_m, 0.10);  // 0.081 m reached
   EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.05);
   EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
   EXPECT_EQ(MostlyMatched(s.centre), 3);
