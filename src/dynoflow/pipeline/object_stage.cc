@@ -233,22 +233,55 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
     }
   }
 
-  const geometry::SE3d T_c_w = out.T_w_c.inverse();
-  const int64_t frame_index = frame.id.value();
-  for (const tracking::ObjectEstimate& object : out.objects) {
-    // Tentative objects may still turn their box; only confirmed ones are reported.
-    if (!object.confirmed) continue;
+  Report(out.objects, out.T_w_c.inverse(), frame.id.value());
+  return out;
+}
+
+void ObjectStage::Report(const std::vector<tracking::ObjectEstimate>& objects, const geometry::SE3d& T_c_w,
+                         int64_t frame_index) {
+  // Tentatives that left the estimator were never confirmed: their frames go unreported.
+  for (auto it = tentative_.begin(); it != tentative_.end();) {
+    const bool alive = std::any_of(objects.begin(), objects.end(),
+                                   [&](const tracking::ObjectEstimate& o) { return o.state.id.value() == it->first; });
+    it = alive ? std::next(it) : tentative_.erase(it);
+  }
+  bool filled_in = false;
+  for (const tracking::ObjectEstimate& object : objects) {
+    // Only measured poses are reported: a predicted one (the object is hidden or left) is not an observation.
+    if (object.observation == tracking::ObjectObservation::kPredicted) continue;
     const int64_t id = object.state.id.value();
+    if (!object.confirmed) {
+      // Tentative objects may still turn their box; they are reported once confirmed, with that box.
+      tentative_[id].push_back({frame_index, T_c_w, object.T_w_b, object.state});
+      continue;
+    }
     if (std::find(seen_ids_.begin(), seen_ids_.end(), id) == seen_ids_.end()) {
       seen_ids_.push_back(id);
       ++num_objects_;
     }
-    trajectories_.push_back(tracking::ToObjectTrajectoryRow(object.state, frame_index));
-    const std::optional<cv::Rect2d> box =
-        tracking::ProjectCuboid(T_c_w * object.state.T_w_o, object.state.size, info_.left);
-    if (box) labels_.push_back(tracking::ToKittiLabel(object.state, T_c_w, frame_index, *box));
+    if (const auto it = tentative_.find(id); it != tentative_.end()) {
+      for (TentativeFrame& f : it->second) {
+        f.state.T_w_o = f.T_w_b * object.T_b_o;
+        f.state.size = object.state.size;
+        AddRow(f.state, f.T_c_w, f.frame);
+      }
+      tentative_.erase(it);
+      filled_in = true;
+    }
+    AddRow(object.state, T_c_w, frame_index);
   }
-  return out;
+  if (filled_in) {
+    const auto by_frame = [](const auto& a, const auto& b) { return a.frame < b.frame; };
+    std::stable_sort(trajectories_.begin(), trajectories_.end(), by_frame);
+    std::stable_sort(labels_.begin(), labels_.end(), by_frame);
+  }
+}
+
+void ObjectStage::AddRow(const tracking::ObjectState& state, const geometry::SE3d& T_c_w, int64_t frame_index) {
+  trajectories_.push_back(tracking::ToObjectTrajectoryRow(state, frame_index));
+  if (const std::optional<cv::Rect2d> box = tracking::ProjectCuboid(T_c_w * state.T_w_o, state.size, info_.left)) {
+    labels_.push_back(tracking::ToKittiLabel(state, T_c_w, frame_index, *box));
+  }
 }
 
 void ObjectStage::Correct(const std::map<FrameId, geometry::SE3d>& corrections) {

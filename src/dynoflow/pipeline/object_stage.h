@@ -97,6 +97,18 @@ class ObjectStage {
   optimization::CameraModel BackendModel(const optimization::CameraModel& model,
                                          std::vector<odometry::StaticObservation>& statics) const;
 
+  // Adds this frame's rows: measured, confirmed objects, and the earlier frames of those just confirmed.
+  void Report(const std::vector<tracking::ObjectEstimate>& objects, const geometry::SE3d& T_c_w, int64_t frame_index);
+  void AddRow(const tracking::ObjectState& state, const geometry::SE3d& T_c_w, int64_t frame_index);
+
+  // A measured frame of a tentative object, reported with its confirmed box once it is confirmed.
+  struct TentativeFrame {
+    int64_t frame = 0;
+    geometry::SE3d T_c_w;
+    geometry::SE3d T_w_b;
+    tracking::ObjectState state;
+  };
+
   io::SequenceInfo info_;
   odometry::OdometryMode mode_;
   flow::PointTrackerOptions follow_;
@@ -112,6 +124,7 @@ class ObjectStage {
   std::vector<io::KittiLabel> labels_;
   size_t num_objects_ = 0;
   std::vector<int64_t> seen_ids_;
+  std::map<int64_t, std::vector<TentativeFrame>> tentative_;
 };
 
 }  // namespace dynoflow::pipeline

@@ -1,3 +1,8 @@
+#include <algorithm>
+#include <map>
+#include <set>
+#include <utility>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -172,6 +177,28 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
   ASSERT_TRUE(m.median_motion_trans_rmse_m && m.median_motion_rot_mean_deg);
   EXPECT_LT(*m.median_motion_trans_rmse_m, 0.02);
   EXPECT_LT(*m.median_motion_rot_mean_deg, 0.6);
+  // Boxes and identities (3D IoU >= 0.25): the people are smaller than the class prior and seen whole, or
+  // cut by the image, where the prior completes them.
+  ASSERT_TRUE(m.median_centre_ate_m && m.mot.idf1);
+  EXPECT_LT(*m.median_centre_ate_m, 0.15);
+  EXPECT_GE(*m.mot.idf1, 0.9);
+  EXPECT_EQ(m.mot.id_switches, 0);
+  // Only measured frames are reported, from each object's first one (with the box it was confirmed with):
+  // the dataset's mask ids are the ground-truth ids, so every row is a (frame, id) the ground truth has,
+  // and each object starts where the ground truth first shows it.
+  std::set<std::pair<int64_t, int64_t>> shown;
+  std::map<int64_t, int64_t> first_gt, first_row;
+  for (const io::ObjectGtRow& o : objects) {
+    shown.insert({o.frame, o.object_id});
+    first_gt.try_emplace(o.object_id, o.frame);
+    first_gt[o.object_id] = std::min(first_gt[o.object_id], o.frame);
+  }
+  for (const io::ObjectTrajectoryRow& r : rows) {
+    EXPECT_TRUE(shown.count({r.frame, r.object_id})) << "frame " << r.frame << " object " << r.object_id;
+    first_row.try_emplace(r.object_id, r.frame);
+    first_row[r.object_id] = std::min(first_row[r.object_id], r.frame);
+  }
+  for (const auto& [id, frame] : first_row) EXPECT_EQ(frame, first_gt[id]) << "object " << id;
   testing::Test::RecordProperty("object_motion_m", std::to_string(*m.median_motion_trans_rmse_m));
   testing::Test::RecordProperty("object_motion_deg", std::to_string(*m.median_motion_rot_mean_deg));
   EXPECT_FALSE(io::ParseKittiLabels(run.out_dir / "objects.txt").empty());
