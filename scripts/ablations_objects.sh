@@ -50,7 +50,7 @@ for r in "${runs[@]}"; do
   objects="- | - | -"
   if [ -s "$out/object_trajectories.csv" ]; then
     objects=$("$bin" eval objects --gt "$seq" --est "$out" |
-              awk '/medians over/ {for (i = 1; i <= NF; ++i) { if ($i == "ATE") c = $(i + 1); if ($i == "motion") m = $(i + 1); if ($i == "m/frame,") d = $(i + 1) } print c " | " m " | " d}')
+              awk '/medians over [0-9]+ objects/ {for (i = 1; i <= NF; ++i) { if ($i == "ATE") c = $(i + 1); if ($i == "motion") m = $(i + 1); if ($i == "m/frame,") d = $(i + 1) } print c " | " m " | " d}')
   fi
   echo "| $preset | $name | $ate | $objects |"
 done

@@ -315,24 +315,51 @@ ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
   ScoreIdentities(frames, metrics.mot);
 
   std::map<int64_t, io::ObjectClass> gt_class;
-  for (const io::ObjectGtRow& row : gt) gt_class.emplace(row.object_id, row.cls);
-  std::vector<double> centre, motion_trans, motion_rot;
+  std::set<int64_t> moving;
+  for (const io::ObjectGtRow& row : gt) {
+    gt_class.emplace(row.object_id, row.cls);
+    if (row.moving) moving.insert(row.object_id);
+  }
+  struct Values {
+    int64_t num_objects = 0;
+    std::vector<double> centre, motion_trans, motion_rot;
+    void Add(const ObjectErrors& e) {
+      ++num_objects;
+      centre.push_back(*e.centre_ate_m);
+      if (e.motion_trans_rmse_m) motion_trans.push_back(*e.motion_trans_rmse_m);
+      if (e.motion_rot_mean_deg) motion_rot.push_back(*e.motion_rot_mean_deg);
+    }
+    ObjectMedians Medians() {
+      return {num_objects, Median(centre), Median(motion_trans), Median(motion_rot)};
+    }
+  };
+  Values all, all_moving;
   for (const auto& [gt_id, list] : appearances) {
     ObjectErrors errors = ErrorsOfObject(gt_id, gt_class.at(gt_id), list);
+    errors.moving = moving.count(gt_id) > 0;
     metrics.mot.fragmentations += errors.fragmentations;
     if (errors.num_frames >= options.min_frames_for_median && errors.centre_ate_m) {
-      ++metrics.num_objects_in_medians;
-      centre.push_back(*errors.centre_ate_m);
-      if (errors.motion_trans_rmse_m) motion_trans.push_back(*errors.motion_trans_rmse_m);
-      if (errors.motion_rot_mean_deg) motion_rot.push_back(*errors.motion_rot_mean_deg);
+      all.Add(errors);
+      if (errors.moving) all_moving.Add(errors);
     }
     metrics.objects.push_back(std::move(errors));
   }
-  metrics.median_centre_ate_m = Median(centre);
-  metrics.median_motion_trans_rmse_m = Median(motion_trans);
-  metrics.median_motion_rot_mean_deg = Median(motion_rot);
+  metrics.medians = all.Medians();
+  metrics.moving_medians = all_moving.Medians();
   return metrics;
 }
+
+namespace {
+
+nlohmann::json MediansToJson(const ObjectMedians& m, int64_t min_frames) {
+  return {{"min_frames", min_frames},
+          {"num_objects", m.num_objects},
+          {"centre_ate_m", OptionalToJson(m.centre_ate_m)},
+          {"motion_trans_rmse_m", OptionalToJson(m.motion_trans_rmse_m)},
+          {"motion_rot_mean_deg", OptionalToJson(m.motion_rot_mean_deg)}};
+}
+
+}  // namespace
 
 nlohmann::json ObjectMetrics::ToJson() const {
   nlohmann::json detection_json = nlohmann::json::array();
@@ -357,7 +384,8 @@ nlohmann::json ObjectMetrics::ToJson() const {
                             {"fragmentations", o.fragmentations},
                             {"centre_ate_m", OptionalToJson(o.centre_ate_m)},
                             {"motion_trans_rmse_m", OptionalToJson(o.motion_trans_rmse_m)},
-                            {"motion_rot_mean_deg", OptionalToJson(o.motion_rot_mean_deg)}});
+                            {"motion_rot_mean_deg", OptionalToJson(o.motion_rot_mean_deg)},
+                            {"moving", o.moving}});
   }
   return nlohmann::json{
       {"criterion", ToString(criterion)},
@@ -376,12 +404,8 @@ nlohmann::json ObjectMetrics::ToJson() const {
         {"idfn", mot.idfn},
         {"idf1", OptionalToJson(mot.idf1)}}},
       {"detection", detection_json},
-      {"median",
-       {{"min_frames", min_frames_for_median},
-        {"num_objects", num_objects_in_medians},
-        {"centre_ate_m", OptionalToJson(median_centre_ate_m)},
-        {"motion_trans_rmse_m", OptionalToJson(median_motion_trans_rmse_m)},
-        {"motion_rot_mean_deg", OptionalToJson(median_motion_rot_mean_deg)}}},
+      {"median", MediansToJson(medians, min_frames_for_median)},
+      {"median_moving", MediansToJson(moving_medians, min_frames_for_median)},
       {"objects", objects_json},
   };
 }
@@ -396,14 +420,16 @@ std::string ObjectMetrics::FormatTable() const {
     out += fmt::format("  detection @ IoU {:.2f}: precision {}  recall {}  F1 {}\n", d.iou_threshold, Num(d.precision),
                        Num(d.recall), Num(d.f1));
   }
-  out += fmt::format("  medians over {} objects seen >= {} frames: centre ATE {} m, motion {} m/frame, {} deg/frame\n",
-                     num_objects_in_medians, min_frames_for_median, Num(median_centre_ate_m),
-                     Num(median_motion_trans_rmse_m), Num(median_motion_rot_mean_deg));
-  out += fmt::format("  {:>6} {:<11}{:>7}{:>8}{:>7}{:>7}{:>10}{:>12}{:>12}\n", "gt id", "class", "frames", "matched",
-                     "track", "ids", "ATE [m]", "mot. [m]", "mot. [deg]");
+  for (const auto& [m, which] : {std::pair{&medians, ""}, std::pair{&moving_medians, " moving"}}) {
+    out += fmt::format("  medians over {}{} objects seen >= {} frames: centre ATE {} m, motion {} m/frame, {} deg/frame\n",
+                       m->num_objects, which, min_frames_for_median, Num(m->centre_ate_m),
+                       Num(m->motion_trans_rmse_m), Num(m->motion_rot_mean_deg));
+  }
+  out += fmt::format("  {:>6} {:<11}{:>7}{:>7}{:>8}{:>7}{:>7}{:>10}{:>12}{:>12}\n", "gt id", "class", "moves", "frames",
+                     "matched", "track", "ids", "ATE [m]", "mot. [m]", "mot. [deg]");
   for (const ObjectErrors& o : objects) {
-    out += fmt::format("  {:>6} {:<11}{:>7}{:>8}{:>7}{:>7}{:>10}{:>12}{:>12}\n", o.gt_id, io::ToString(o.cls),
-                       o.num_frames, o.num_matched_frames, o.track_id ? std::to_string(*o.track_id) : "-",
+    out += fmt::format("  {:>6} {:<11}{:>7}{:>7}{:>8}{:>7}{:>7}{:>10}{:>12}{:>12}\n", o.gt_id, io::ToString(o.cls),
+                       o.moving ? "yes" : "no", o.num_frames, o.num_matched_frames, o.track_id ? std::to_string(*o.track_id) : "-",
                        o.num_track_ids, Num(o.centre_ate_m), Num(o.motion_trans_rmse_m, 4),
                        Num(o.motion_rot_mean_deg, 4));
   }

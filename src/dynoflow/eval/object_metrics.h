@@ -18,6 +18,9 @@
 //     H_w = T_w_o(k) T_w_o(k-1)^-1 is not: it multiplies a rotation error by the object's distance to the
 //     origin, 0.9 m per degree at 50 m.)
 //
+// Medians of these errors are over the objects seen in enough frames: all of them, and the moving ones
+// (marked moving by the ground truth in at least one frame; parked cars far ahead otherwise dominate).
+//
 // Identities (IDF1) use py-motmetrics' global assignment: the ground-truth and estimated ids are matched
 // one-to-one so that the number of frames where the two objects pass the gate together (IDTP) is largest.
 
@@ -63,6 +66,7 @@ struct ObjectErrors {
   std::optional<double> centre_ate_m;
   std::optional<double> motion_trans_rmse_m;   // per frame; absent without two consecutive matched frames
   std::optional<double> motion_rot_mean_deg;   // per frame
+  bool moving = false;                         // the ground truth marks it moving in at least one frame
 };
 
 // 3D detection quality at one IoU threshold, over all frames (per-frame one-to-one matching).
@@ -93,6 +97,15 @@ struct MotScores {
   std::optional<double> idf1;  // 2 IDTP / (2 IDTP + IDFP + IDFN)
 };
 
+// Medians of the per-object errors over the objects seen in >= min_frames_for_median ground-truth frames
+// that have the value.
+struct ObjectMedians {
+  int64_t num_objects = 0;
+  std::optional<double> centre_ate_m;
+  std::optional<double> motion_trans_rmse_m;
+  std::optional<double> motion_rot_mean_deg;
+};
+
 struct ObjectMetrics {
   MatchCriterion criterion = MatchCriterion::kIou3d;
   double gate = 0.0;  // min_iou or max_centre_distance_m
@@ -101,10 +114,8 @@ struct ObjectMetrics {
   std::vector<ObjectErrors> objects;  // by ground-truth id
   // Medians over objects with num_frames >= min_frames_for_median that have the value.
   int64_t min_frames_for_median = 0;
-  int64_t num_objects_in_medians = 0;
-  std::optional<double> median_centre_ate_m;
-  std::optional<double> median_motion_trans_rmse_m;
-  std::optional<double> median_motion_rot_mean_deg;
+  ObjectMedians medians;         // all objects (parked ones too)
+  ObjectMedians moving_medians;  // objects the ground truth marks moving in at least one frame
 
   nlohmann::json ToJson() const;
   std::string FormatTable() const;

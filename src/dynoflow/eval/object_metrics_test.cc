@@ -91,8 +91,8 @@ TEST(ObjectMetricsTest, PerfectTracking) {
     EXPECT_NEAR(*o.motion_trans_rmse_m, 0.0, 1e-9);
     EXPECT_NEAR(*o.motion_rot_mean_deg, 0.0, 1e-6);
   }
-  EXPECT_EQ(m.num_objects_in_medians, 2);
-  EXPECT_NEAR(*m.median_centre_ate_m, 0.0, 1e-12);
+  EXPECT_EQ(m.medians.num_objects, 2);
+  EXPECT_NEAR(*m.medians.centre_ate_m, 0.0, 1e-12);
 }
 
 TEST(ObjectMetricsTest, ConstantOffsetHasCentreErrorButNoMotionError) {
@@ -298,13 +298,38 @@ TEST(ObjectMetricsTest, MediansUseObjectsSeenLongEnough) {
     est.push_back(Est(k, 2, Pose(Car2(k).translation() + Eigen::Vector3d(0, 0, 0.5), std::numbers::pi / 2)));
   }
   const ObjectMetrics m = ComputeObjectMetrics(gt, est);
-  EXPECT_EQ(m.num_objects_in_medians, 1);
-  EXPECT_NEAR(*m.median_centre_ate_m, 0.1, 1e-12);
+  EXPECT_EQ(m.medians.num_objects, 1);
+  EXPECT_NEAR(*m.medians.centre_ate_m, 0.1, 1e-12);
   ObjectMetricsOptions options;
   options.min_frames_for_median = 5;
   const ObjectMetrics all = ComputeObjectMetrics(gt, est, options);
-  EXPECT_EQ(all.num_objects_in_medians, 2);
-  EXPECT_NEAR(*all.median_centre_ate_m, 0.3, 1e-12);
+  EXPECT_EQ(all.medians.num_objects, 2);
+  EXPECT_NEAR(*all.medians.centre_ate_m, 0.3, 1e-12);
+}
+
+// The moving medians leave out objects the ground truth never marks moving (a parked car); one moving frame
+// is enough.
+TEST(ObjectMetricsTest, MovingMediansLeaveParkedObjectsOut) {
+  std::vector<io::ObjectGtRow> gt;
+  std::vector<io::ObjectTrajectoryRow> est;
+  const SE3d parked = Pose({5, 0, 30});
+  for (int64_t k = 0; k < 25; ++k) {
+    gt.push_back(Gt(k, 1, Car1(k)));
+    gt.back().moving = k == 12;
+    est.push_back(Est(k, 1, Pose(Car1(k).translation() + Eigen::Vector3d(0.1, 0, 0))));
+    gt.push_back(Gt(k, 2, parked));
+    gt.back().moving = false;
+    est.push_back(Est(k, 2, Pose(parked.translation() + Eigen::Vector3d(0.5, 0, 0))));
+  }
+  const ObjectMetrics m = ComputeObjectMetrics(gt, est);
+  EXPECT_EQ(m.medians.num_objects, 2);
+  EXPECT_NEAR(*m.medians.centre_ate_m, 0.3, 1e-12);
+  EXPECT_EQ(m.moving_medians.num_objects, 1);
+  EXPECT_NEAR(*m.moving_medians.centre_ate_m, 0.1, 1e-12);
+  EXPECT_TRUE(ObjectWithId(m, 1).moving);
+  EXPECT_FALSE(ObjectWithId(m, 2).moving);
+  EXPECT_EQ(m.ToJson()["median_moving"]["num_objects"].get<int64_t>(), 1);
+  EXPECT_THAT(m.FormatTable(), HasSubstr("medians over 1 moving objects"));
 }
 
 TEST(ObjectMetricsTest, EmptyInputHasAbsentScores) {

@@ -174,13 +174,13 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
   // followed and implausible turns gated, 0.013 m and 0.81 deg).
   const eval::ObjectMetrics m = eval::ComputeObjectMetrics(
       objects, rows, {}, camera->S_gt_est);
-  ASSERT_TRUE(m.median_motion_trans_rmse_m && m.median_motion_rot_mean_deg);
-  EXPECT_LT(*m.median_motion_trans_rmse_m, 0.02);
-  EXPECT_LT(*m.median_motion_rot_mean_deg, 0.6);
+  ASSERT_TRUE(m.medians.motion_trans_rmse_m && m.medians.motion_rot_mean_deg);
+  EXPECT_LT(*m.medians.motion_trans_rmse_m, 0.02);
+  EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.6);
   // Boxes and identities (3D IoU >= 0.25): the people are smaller than the class prior and seen whole, or
   // cut by the image, where the prior completes them.
-  ASSERT_TRUE(m.median_centre_ate_m && m.mot.idf1);
-  EXPECT_LT(*m.median_centre_ate_m, 0.15);
+  ASSERT_TRUE(m.medians.centre_ate_m && m.mot.idf1);
+  EXPECT_LT(*m.medians.centre_ate_m, 0.15);
   EXPECT_GE(*m.mot.idf1, 0.9);
   EXPECT_EQ(m.mot.id_switches, 0);
   // Only measured frames are reported, from each object's first one (with the box it was confirmed with):
@@ -199,8 +199,8 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
     first_row[r.object_id] = std::min(first_row[r.object_id], r.frame);
   }
   for (const auto& [id, frame] : first_row) EXPECT_EQ(frame, first_gt[id]) << "object " << id;
-  testing::Test::RecordProperty("object_motion_m", std::to_string(*m.median_motion_trans_rmse_m));
-  testing::Test::RecordProperty("object_motion_deg", std::to_string(*m.median_motion_rot_mean_deg));
+  testing::Test::RecordProperty("object_motion_m", std::to_string(*m.medians.motion_trans_rmse_m));
+  testing::Test::RecordProperty("object_motion_deg", std::to_string(*m.medians.motion_rot_mean_deg));
   EXPECT_FALSE(io::ParseKittiLabels(run.out_dir / "objects.txt").empty());
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
   EXPECT_EQ(summary["counts"]["static_map_points"].get<size_t>(), map.size());
@@ -223,9 +223,9 @@ TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
   const eval::ObjectMetrics m =
       eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
                                  io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), {}, camera->S_gt_est);
-  ASSERT_TRUE(m.median_motion_trans_rmse_m && m.median_motion_rot_mean_deg);
-  EXPECT_LT(*m.median_motion_trans_rmse_m, 0.02);
-  EXPECT_LT(*m.median_motion_rot_mean_deg, 0.8);
+  ASSERT_TRUE(m.medians.motion_trans_rmse_m && m.medians.motion_rot_mean_deg);
+  EXPECT_LT(*m.medians.motion_trans_rmse_m, 0.02);
+  EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.8);
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
   EXPECT_GT(summary["timings_ms"]["object_backend"]["count"].get<int>(), 30);
 }

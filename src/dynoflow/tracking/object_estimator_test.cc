@@ -434,12 +434,12 @@ void Report(const char* name, const SequenceScores& s) {
   const eval::ObjectMetrics& m = s.centre;
   std::printf("%s: %lld objects in medians: centre ATE %.4f m, motion %.4f m/frame, %.4f deg/frame; "
               "IoU-matched MOTA %.3f MOTP %.3f\n",
-              name, static_cast<long long>(m.num_objects_in_medians), m.median_centre_ate_m.value_or(NAN),
-              m.median_motion_trans_rmse_m.value_or(NAN), m.median_motion_rot_mean_deg.value_or(NAN),
+              name, static_cast<long long>(m.medians.num_objects), m.medians.centre_ate_m.value_or(NAN),
+              m.medians.motion_trans_rmse_m.value_or(NAN), m.medians.motion_rot_mean_deg.value_or(NAN),
               s.iou.mot.mota.value_or(NAN), s.iou.mot.motp.value_or(NAN));
-  ::testing::Test::RecordProperty("median_centre_ate_m", std::to_string(m.median_centre_ate_m.value_or(NAN)));
-  ::testing::Test::RecordProperty("median_motion_m", std::to_string(m.median_motion_trans_rmse_m.value_or(NAN)));
-  ::testing::Test::RecordProperty("median_motion_deg", std::to_string(m.median_motion_rot_mean_deg.value_or(NAN)));
+  ::testing::Test::RecordProperty("medians.centre_ate_m", std::to_string(m.medians.centre_ate_m.value_or(NAN)));
+  ::testing::Test::RecordProperty("median_motion_m", std::to_string(m.medians.motion_trans_rmse_m.value_or(NAN)));
+  ::testing::Test::RecordProperty("median_motion_deg", std::to_string(m.medians.motion_rot_mean_deg.value_or(NAN)));
 }
 
 // Objects seen in >= 20 frames that are matched in at least 80 % of them.
@@ -449,7 +449,7 @@ int64_t MostlyMatched(const eval::ObjectMetrics& m) {
     if (o.num_frames >= m.min_frames_for_median && o.num_track_frames >= 0.8 * o.num_frames) ++n;
   }
   std::printf("objects matched in >= 80 %% of their frames: %lld of %lld\n", static_cast<long long>(n),
-              static_cast<long long>(m.num_objects_in_medians));
+              static_cast<long long>(m.medians.num_objects));
   return n;
 }
 
@@ -467,13 +467,13 @@ TEST(ObjectEstimatorSynthTest, DrivingExactInputs) {
   const Sequence& seq = Rendered("driving", 40, 3);
   const SequenceScores s = RunSequence(seq, SynthOptions(seq));
   Report("driving exact", s);
-  ASSERT_EQ(s.centre.num_objects_in_medians, 10);
+  ASSERT_EQ(s.centre.medians.num_objects, 10);
   // Motion meets the system targets. The centre ATE does not (0.329 m reached, target 0.15 m): most of the
   // ten cars are parked 15-120 m ahead and seen only from behind or in front (a single face), so the box
   // centre rests on the class size prior (3.88 m vs 4.3-4.4 m cars) and on the yaw of a face seen edge-on.
-  EXPECT_LE(*s.centre.median_centre_ate_m, 0.36);
-  EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.05);
-  EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
+  EXPECT_LE(*s.centre.medians.centre_ate_m, 0.36);
+  EXPECT_LE(*s.centre.medians.motion_trans_rmse_m, 0.05);
+  EXPECT_LE(*s.centre.medians.motion_rot_mean_deg, 0.3);
   EXPECT_GE(MostlyMatched(s.centre), 9);  // all but one (id 33, 1.6 m off, mostly beyond the 2 m gate)
 }
 
@@ -481,13 +481,13 @@ TEST(ObjectEstimatorSynthTest, DrivingNoisyStereoDepth) {
   const Sequence& seq = Rendered("driving", 40, 3);
   const SequenceScores s = RunSequence(seq, SynthOptions(seq, 0.25), 0.25);
   Report("driving noisy depth", s);
-  ASSERT_GE(s.centre.num_objects_in_medians, 9);
+  ASSERT_GE(s.centre.medians.num_objects, 9);
   // Reached, not the targets (1.23 m, 0.121 m/frame, 0.161 deg/frame): stereo depth noise grows with z^2
   // (0.25 px gives sigma_z = 0.26 m at 20 m, 4 m at 80 m) and several cars here are 50-120 m away; the
   // nearer cars 29, 30 and 41 stay at 0.04-0.06 m/frame.
-  EXPECT_LE(*s.centre.median_centre_ate_m, 1.35);
-  EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.15);
-  EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
+  EXPECT_LE(*s.centre.medians.centre_ate_m, 1.35);
+  EXPECT_LE(*s.centre.medians.motion_trans_rmse_m, 0.15);
+  EXPECT_LE(*s.centre.medians.motion_rot_mean_deg, 0.3);
   EXPECT_GE(MostlyMatched(s.centre), 6);
 }
 
@@ -495,10 +495,10 @@ TEST(ObjectEstimatorSynthTest, IndoorExactInputs) {
   const Sequence& seq = Rendered("indoor", 45, 3);
   const SequenceScores s = RunSequence(seq, SynthOptions(seq));
   Report("indoor exact", s);
-  ASSERT_EQ(s.centre.num_objects_in_medians, 3);
-  EXPECT_LE(*s.centre.median_centre_ate_m, 0.10);  // 0.081 m reached
-  EXPECT_LE(*s.centre.median_motion_trans_rmse_m, 0.05);
-  EXPECT_LE(*s.centre.median_motion_rot_mean_deg, 0.3);
+  ASSERT_EQ(s.centre.medians.num_objects, 3);
+  EXPECT_LE(*s.centre.medians.centre_ate_m, 0.10);  // 0.081 m reached
+  EXPECT_LE(*s.centre.medians.motion_trans_rmse_m, 0.05);
+  EXPECT_LE(*s.centre.medians.motion_rot_mean_deg, 0.3);
   EXPECT_EQ(MostlyMatched(s.centre), 3);
 }
 
