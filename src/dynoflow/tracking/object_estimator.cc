@@ -10,6 +10,9 @@
 #include <unordered_map>
 #include <utility>
 
+#include <opencv2/flann/dist.h>
+#include <opencv2/flann/kdtree_single_index.h>
+
 #include "dynoflow/common/check.h"
 #include "dynoflow/geometry/align.h"
 #include "dynoflow/perception/rigid_clustering.h"
@@ -376,21 +379,32 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
                                                   const SE3d& T_b_c_init, int* num_inliers, double* rmse_m) const {
   const std::vector<Vector3d> model = ModelPoints(track);
   if (model.size() < 3 || p_c.size() < 3) return std::nullopt;
-  // At most ~400 points: the brute-force nearest-neighbour search is quadratic.
+  // At most ~400 query points, each paired with its nearest model point through an exact k-d tree.
   const size_t stride = std::max<size_t>(1, p_c.size() / 400);
   std::vector<Vector3d> query;
   for (size_t i = 0; i < p_c.size(); i += stride) query.push_back(p_c[i]);
-  auto nearest = [&](const Vector3d& q) {
-    double best = std::numeric_limits<double>::infinity();
-    size_t arg = 0;
-    for (size_t j = 0; j < model.size(); ++j) {
-      const double d = (model[j] - q).squaredNorm();
-      if (d < best) {
-        best = d;
-        arg = j;
-      }
+  std::vector<float> model_f;
+  model_f.reserve(3 * model.size());
+  for (const Vector3d& m : model) model_f.insert(model_f.end(), {float(m.x()), float(m.y()), float(m.z())});
+  const cvflann::Matrix<float> model_m(model_f.data(), model.size(), 3);
+  cvflann::KDTreeSingleIndex<cvflann::L2_Simple<float>> tree(model_m, cvflann::KDTreeSingleIndexParams());
+  tree.buildIndex();
+  // For each query point moved by T_b_c: its nearest model point and the distance to it.
+  std::vector<float> moved(3 * query.size()), dist_sq(query.size());
+  std::vector<int> index(query.size());
+  cvflann::Matrix<float> moved_m(moved.data(), query.size(), 3), dist_m(dist_sq.data(), query.size(), 1);
+  cvflann::Matrix<int> index_m(index.data(), query.size(), 1);
+  std::vector<std::pair<size_t, double>> pairs(query.size());
+  auto nearest = [&](const SE3d& T_b_c) {
+    for (size_t i = 0; i < query.size(); ++i) {
+      const Vector3d q = T_b_c * query[i];
+      for (int k = 0; k < 3; ++k) moved[3 * i + k] = static_cast<float>(q(k));
     }
-    return std::pair{arg, std::sqrt(best)};
+    tree.knnSearch(moved_m, index_m, dist_m, 1, cvflann::SearchParams(cvflann::FLANN_CHECKS_UNLIMITED));
+    for (size_t i = 0; i < query.size(); ++i) {
+      const auto j = static_cast<size_t>(index[i]);
+      pairs[i] = {j, (model[j] - T_b_c * query[i]).norm()};
+    }
   };
   // A point fits the model within two voxels plus its depth noise.
   auto tolerance = [&](const Vector3d& q_c) {
@@ -401,12 +415,12 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
   for (int it = 0; it < options_.icp_iterations; ++it) {
     const double frac = 1.0 - static_cast<double>(it) / options_.icp_iterations;
     const double max_d = std::max(options_.icp_max_distance_m * frac, 2.0 * options_.voxel_size_m);
+    nearest(T_b_c);
     std::vector<Vector3d> src, dst;
-    for (const Vector3d& q : query) {
-      const auto [j, d] = nearest(T_b_c * q);
-      if (d <= std::max(max_d, tolerance(q))) {
-        src.push_back(q);
-        dst.push_back(model[j]);
+    for (size_t i = 0; i < query.size(); ++i) {
+      if (pairs[i].second <= std::max(max_d, tolerance(query[i]))) {
+        src.push_back(query[i]);
+        dst.push_back(model[pairs[i].first]);
       }
     }
     if (static_cast<int>(src.size()) < options_.min_inliers) return std::nullopt;
@@ -416,11 +430,12 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
     T_b_c = *T;
     if (delta.translation().norm() < 1e-5 && delta.so3().Log().norm() < 1e-6) break;
   }
+  nearest(T_b_c);
   int inliers = 0;
   double sq = 0.0;
-  for (const Vector3d& q : query) {
-    const double d = nearest(T_b_c * q).second;
-    if (d <= tolerance(q)) {
+  for (size_t i = 0; i < query.size(); ++i) {
+    const double d = pairs[i].second;
+    if (d <= tolerance(query[i])) {
       ++inliers;
       sq += d * d;
     }
