@@ -37,7 +37,7 @@ DepthSource::DepthSource(const io::SequenceInfo& info, odometry::OdometryMode mo
                                    cv::StereoSGBM::MODE_SGBM_3WAY);
 }
 
-cv::Mat DepthSource::Compute(const io::FrameInput& frame) const {
+cv::Mat DepthSource::Compute(const io::FrameInput& frame, std::optional<cv::Range> rows) const {
   DYNOFLOW_CHECK(available()) << "no dense depth: " << unavailable_reason_;
   const cv::Size size(camera_.width, camera_.height);
   if (mode_ == odometry::OdometryMode::kRgbd) {
@@ -52,15 +52,20 @@ cv::Mat DepthSource::Compute(const io::FrameInput& frame) const {
     cv::resize(left, left, size, 0, 0, cv::INTER_AREA);
     cv::resize(right, right, size, 0, 0, cv::INTER_AREA);
   }
+  cv::Mat depth(size, CV_32F, cv::Scalar(0));
+  // The band matched: the rows asked for and a margin (SGBM's 3-way mode also aggregates vertically).
+  constexpr int kMargin = 32;
+  const int r0 = rows ? std::max(0, rows->start - kMargin) : 0;
+  const int r1 = rows ? std::min(size.height, rows->end + kMargin) : size.height;
+  if (rows && rows->empty()) return depth;
   cv::Mat disparity;
-  stereo_->compute(left, right, disparity);  // CV_16S, 16 x d
-  cv::Mat depth(disparity.size(), CV_32F, cv::Scalar(0));
+  stereo_->compute(left.rowRange(r0, r1), right.rowRange(r0, r1), disparity);  // CV_16S, 16 x d
   const double fb = camera_.fx * info_.stereo->Baseline();
   // The rectified principal points differ by cx_l - cx_r, which the disparity includes.
   const double cx_shift = (info_.stereo->left.cx - info_.stereo->right.cx) * scale_;
   for (int y = 0; y < disparity.rows; ++y) {
     const int16_t* d = disparity.ptr<int16_t>(y);
-    float* z = depth.ptr<float>(y);
+    float* z = depth.ptr<float>(r0 + y);
     for (int x = 0; x < disparity.cols; ++x) {
       const double disp = d[x] / 16.0 - cx_shift;
       if (d[x] > 0 && disp > 0.0) z[x] = static_cast<float>(fb / disp);

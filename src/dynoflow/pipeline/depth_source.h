@@ -3,6 +3,7 @@
 // class-agnostic motion segmentation): the RGB-D image, or SGBM disparities of a rectified stereo pair.
 // Optionally at a reduced resolution (scale < 1), for stages that do not need every pixel.
 
+#include <optional>
 #include <string>
 
 #include <opencv2/calib3d.hpp>
@@ -28,8 +29,10 @@ class DepthSource {
   // treated as undistorted, like the odometry does for a rectified rig).
   const geometry::PinholeCamera& camera() const { return camera_; }
 
-  // CV_32F metres at the output resolution, 0 = invalid. Requires available().
-  cv::Mat Compute(const io::FrameInput& frame) const;
+  // CV_32F metres at the output resolution, 0 = invalid. Requires available(). With `rows` (at the output
+  // resolution) stereo depth is matched on those rows only, with a margin for the matcher's vertical
+  // smoothing, and is 0 elsewhere; an empty range gives no depth at all.
+  cv::Mat Compute(const io::FrameInput& frame, std::optional<cv::Range> rows = std::nullopt) const;
 
  private:
   io::SequenceInfo info_;

@@ -211,7 +211,9 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
   for (const auto& [id, cls] : input.classes) estimator_input.classes[ObjectId(id)] = cls;
   {
     ScopedTimer timer(timings, "object_depth");
-    estimator_input.depth = depth_.Compute(frame);
+    // Depth is needed on the instances only: stereo matching is limited to the rows they span.
+    const cv::Rect bounds = cv::boundingRect(input.instance_mask > 0);
+    estimator_input.depth = depth_.Compute(frame, cv::Range(bounds.y, bounds.y + bounds.height));
   }
   {
     ScopedTimer timer(timings, "objects");
