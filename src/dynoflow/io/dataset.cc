@@ -77,6 +77,11 @@ std::string ToString(ObjectClass c) {
   return "unknown";
 }
 
+bool IsVehicle(ObjectClass c) {
+  return c == ObjectClass::kCar || c == ObjectClass::kVan || c == ObjectClass::kTruck || c == ObjectClass::kBus ||
+         c == ObjectClass::kTram;
+}
+
 ObjectClass ObjectClassFromString(const std::string& name) {
   std::string n = name;
   std::transform(n.begin(), n.end(), n.begin(), [](unsigned char ch) { return std::tolower(ch); });

@@ -27,6 +27,9 @@ struct ImuSample {
 // Object classes dynoflow distinguishes. Names as in KITTI tracking, lower case.
 enum class ObjectClass { kCar, kVan, kTruck, kBus, kPedestrian, kCyclist, kMotorcycle, kTram, kMisc, kUnknown };
 std::string ToString(ObjectClass c);
+// Four-wheeled (or larger) road vehicles: car, van, truck, bus, tram. They move along their heading and
+// turn slowly.
+bool IsVehicle(ObjectClass c);
 // Case-insensitive; KITTI names ("Car", "Pedestrian", "Person_sitting", "DontCare" -> kUnknown) and synth
 // names. Unknown names map to kUnknown.
 ObjectClass ObjectClassFromString(const std::string& name);

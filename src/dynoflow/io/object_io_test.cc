@@ -97,6 +97,17 @@ TEST(ObjectPosesTest, ReadsVdoSlamStyleRows) {
   EXPECT_EQ(read[0].ry, -1.54);
 }
 
+TEST(ObjectClassTest, VehiclesAreTheFourWheeledAndLarger) {
+  for (const ObjectClass c : {ObjectClass::kCar, ObjectClass::kVan, ObjectClass::kTruck, ObjectClass::kBus,
+                              ObjectClass::kTram}) {
+    EXPECT_TRUE(IsVehicle(c)) << ToString(c);
+  }
+  for (const ObjectClass c : {ObjectClass::kPedestrian, ObjectClass::kCyclist, ObjectClass::kMotorcycle,
+                              ObjectClass::kMisc, ObjectClass::kUnknown}) {
+    EXPECT_FALSE(IsVehicle(c)) << ToString(c);
+  }
+}
+
 TEST(ObjectsGtTest, UnknownClassNameReadsAsUnknown) {
   dynoflow::test::TempDir dir;
   const auto file = dir.path() / "objects_gt.csv";

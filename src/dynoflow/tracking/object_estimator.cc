@@ -617,10 +617,8 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
       bool restart_filter = false;
       if (T_w_b_new) {
         const double dt = NsToSeconds(frame.t_ns - prev_t_ns_) * (1 + track.lost_frames);
-        const bool vehicle = track.cls == io::ObjectClass::kCar || track.cls == io::ObjectClass::kVan ||
-                             track.cls == io::ObjectClass::kTruck || track.cls == io::ObjectClass::kBus ||
-                             track.cls == io::ObjectClass::kTram;
-        const double max_rate = vehicle ? options_.max_vehicle_turn_rate_rad_s : options_.max_turn_rate_rad_s;
+        const double max_rate =
+            io::IsVehicle(track.cls) ? options_.max_vehicle_turn_rate_rad_s : options_.max_turn_rate_rad_s;
         if ((track.T_w_b.so3().inverse() * T_w_b_new->so3()).Angle() > max_rate * dt) {
           T_w_b_new.reset();
         } else if (options_.motion_gate_chi2 > 0.0 && track.frames_measured >= options_.gate_after_frames &&
