@@ -40,11 +40,17 @@ tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, 
 }  // namespace
 
 ObjectStage::ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mode,
-                         const flow::PointTrackerOptions& tracker, const ObjectBackendOptions& backend)
+                         const flow::PointTrackerOptions& tracker, const ObjectBackendOptions& backend,
+                         const tracking::MonocularObjectOptions& monocular)
     : info_(info), mode_(mode), follow_(tracker), backend_options_(backend), depth_(info, mode) {
   follow_.mode = flow::TemporalMode::kFlowWarpRefine;
-  if (enabled()) estimator_.emplace(info.left, EstimatorOptions(info, mode));
-  if (enabled() && backend.enabled) backend_.emplace(backend);
+  if (mode == odometry::OdometryMode::kMono) {
+    monocular_.emplace(info.left, monocular);
+    return;
+  }
+  if (!depth_.available()) return;
+  estimator_.emplace(info.left, EstimatorOptions(info, mode));
+  if (backend.enabled) backend_.emplace(backend);
 }
 
 cv::Mat ObjectStage::InteriorIds(const cv::Mat& mask) const {
@@ -190,6 +196,16 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
     points_.clear();
     prev_grey_.release();
     prev_interior_.release();
+    return out;
+  }
+  if (monocular_) {
+    ScopedTimer timer(timings, "objects");
+    std::vector<Eigen::Vector3d> statics_c;
+    statics_c.reserve(input.statics.size());
+    const geometry::SE3d T_c_w = input.T_w_c.inverse();
+    for (const odometry::StaticObservation& o : input.statics) statics_c.push_back(T_c_w * o.p_w);
+    out.objects = monocular_->Process(input.instance_mask, input.classes, input.T_w_c, frame.t_ns, statics_c);
+    Report(out.objects, T_c_w, frame.id.value());
     return out;
   }
   const cv::Mat grey = flow::ToGrey(frame.left);

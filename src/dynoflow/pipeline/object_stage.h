@@ -29,19 +29,21 @@
 #include "dynoflow/optimization/camera_model.h"
 #include "dynoflow/pipeline/depth_source.h"
 #include "dynoflow/pipeline/object_backend.h"
+#include "dynoflow/tracking/monocular_objects.h"
 #include "dynoflow/tracking/object_estimator.h"
 
 namespace dynoflow::pipeline {
 
 class ObjectStage {
  public:
-  // `mode` is the camera mode the odometry resolved to. Monocular and unrectified stereo have no dense
+  // `mode` is the camera mode the odometry resolved to. Monocular input places objects from their boxes
+  // (tracking::MonocularObjectEstimator with `monocular`; no backend). Unrectified stereo has no dense
   // metric depth here: the stage is then disabled and says why (DisabledReason). `tracker` is the front
   // end's point tracker: its patch, border and forward-backward settings follow the object pixels.
   ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mode, const flow::PointTrackerOptions& tracker,
-              const ObjectBackendOptions& backend = {});
+              const ObjectBackendOptions& backend = {}, const tracking::MonocularObjectOptions& monocular = {});
 
-  bool enabled() const { return depth_.available(); }
+  bool enabled() const { return depth_.available() || monocular_.has_value(); }
   const std::string& DisabledReason() const { return depth_.UnavailableReason(); }
 
   struct Input {
@@ -120,6 +122,7 @@ class ObjectStage {
   std::optional<ObjectBackend> backend_;
   DepthSource depth_;
   std::optional<tracking::ObjectEstimator> estimator_;
+  std::optional<tracking::MonocularObjectEstimator> monocular_;  // monocular input: boxes and the ground
   std::vector<io::ObjectTrajectoryRow> trajectories_;
   std::vector<io::KittiLabel> labels_;
   size_t num_objects_ = 0;

@@ -155,6 +155,10 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   agnostic.Field("open_radius_px", c.open_radius_px);
   agnostic.Field("margin_px", c.margin_px);
   agnostic.Field("max_fb_error_px", c.max_fb_error_px);
+  auto mono = v.Section("monocular_objects");
+  mono.Field("camera_height_m", o.monocular_objects.camera_height_m);
+  mono.Field("min_box_px", o.monocular_objects.min_box_px);
+  mono.Field("min_heading_displacement_m", o.monocular_objects.min_heading_displacement_m);
   auto statics = v.Section("static_instances");
   StaticInstanceOptions& si = o.static_instances;
   statics.Field("enabled", si.enabled);
@@ -275,7 +279,10 @@ Pipeline::Pipeline(const io::SequenceInfo& info, const PipelineOptions& options)
   detector.detections_path = options.detections;
   if (info.dataset_type == "kitti_tracking") detector.frame_key = perception::FrameKey::kKittiFrameNumber;
   masks_ = CreateMaskSource(options.masks, detector, options.class_agnostic, options.static_instances, info, mode);
-  if (options.objects) objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker, options.backend);
+  if (options.objects) {
+    objects_ = std::make_unique<ObjectStage>(info, mode, options.odometry.tracker, options.backend,
+                                             options.monocular_objects);
+  }
   if (options.global_ba.enabled) graph_.emplace();
 }
 

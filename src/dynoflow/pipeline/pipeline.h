@@ -24,6 +24,7 @@
 #include "dynoflow/pipeline/dynamic_masks.h"
 #include "dynoflow/pipeline/keyframe_graph.h"
 #include "dynoflow/pipeline/object_backend.h"
+#include "dynoflow/tracking/monocular_objects.h"
 #include "dynoflow/tracking/object_estimator.h"
 
 namespace dynoflow::pipeline {
@@ -45,10 +46,12 @@ struct PipelineOptions {
   ClassAgnosticOptions class_agnostic;        // masks = ignore, and the static-instance test
   StaticInstanceOptions static_instances;     // masks = dataset or detector
   // EXPERIMENTAL, off by default: estimate a 3D trajectory, velocity and cuboid for every instance of the
-  // masks (needs metric depth: RGB-D, or rectified stereo through SGBM disparities); vo frontend only.
-  // Measured on synthetic sequences (docs/RESULTS.md): usable on indoor RGB-D, not yet on driving (SGBM
-  // depth at range), where a frame costs ~0.25 s.
+  // masks; vo frontend only. With metric depth (RGB-D, or rectified stereo through SGBM disparities) from
+  // the instance's points; monocular from its 2D box, class size prior and the ground plane at
+  // monocular_objects.camera_height_m (tracking/monocular_objects.h). Measured on synthetic sequences
+  // (docs/RESULTS.md): meets the object targets on indoor RGB-D, not on driving (SGBM depth at range).
   bool objects = false;
+  tracking::MonocularObjectOptions monocular_objects;
   // With objects: the joint camera-object window bundle adjustment (pipeline/object_backend.h); the camera
   // trajectory and the object poses written are then its refined ones.
   ObjectBackendOptions backend;

@@ -129,10 +129,13 @@ std::pair<RunSummary, RunOptions> RunIndoor(const test::TempDir& dir, int frames
 }
 
 // The camera trajectory of a run against its ground truth.
-Expected<eval::TrajectoryMetrics> CameraMetrics(const std::filesystem::path& out_dir) {
+Expected<eval::TrajectoryMetrics> CameraMetrics(const std::filesystem::path& out_dir,
+                                                eval::Alignment alignment = eval::Alignment::kSE3) {
   const io::Trajectory est = io::ReadTrajectory(out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
   const io::Trajectory gt = io::ReadTrajectory(out_dir / "gt_camera_trajectory.tum", io::TrajectoryFormat::kTum);
-  return eval::ComputeTrajectoryMetrics(est, gt);
+  eval::TrajectoryMetricsOptions options;
+  options.alignment = alignment;
+  return eval::ComputeTrajectoryMetrics(est, gt, options);
 }
 
 // The visual odometry on a synthetic RGB-D room with people walking through it: the static map keeps no point
@@ -204,6 +207,44 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
   EXPECT_FALSE(io::ParseKittiLabels(run.out_dir / "objects.txt").empty());
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
   EXPECT_EQ(summary["counts"]["static_map_points"].get<size_t>(), map.size());
+}
+
+// Monocular input: objects from their boxes, class size priors and the ground plane, in the odometry's
+// units (the ground gives the metres per unit). On 30 frames of synthetic driving (parked cars 15-90 m
+// ahead, one car driving ahead): centre ATE 1.20 m, 0.33 deg per frame; the stereo estimator 0.9-1.0 m.
+TEST(PipelineTest, MonocularRunPlacesObjectsFromTheirBoxes) {
+  test::TempDir dir;
+  synth::SynthOptions synth;
+  synth.preset = "driving";
+  synth.frames = 30;
+  synth.seed = 3;
+  synth::WriteSequence(synth, dir.path() / "seq");
+  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
+  PipelineOptions options;
+  options.objects = true;
+  options.odometry.mode = odometry::OdometryMode::kMono;
+  RunOptions run;
+  run.out_dir = dir.path() / "out";
+  const RunSummary s = RunSequence(*dataset, options, run);
+  EXPECT_GE(s.objects, 5u);
+  EXPECT_TRUE(s.warnings.empty() || s.warnings[0].find("object") == std::string::npos);
+  const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir, eval::Alignment::kSim3);
+  ASSERT_TRUE(camera.ok());
+  eval::ObjectMetricsOptions o;
+  o.min_frames_for_median = 10;
+  const eval::ObjectMetrics m =
+      eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
+                                 io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), o, camera->S_gt_est);
+  ASSERT_GE(m.medians.num_objects, 5);
+  EXPECT_LT(*m.medians.centre_ate_m, 1.5);
+  EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.5);
+  // The yaw search's wrap-around is not a half turn.
+  for (const eval::ObjectErrors& e : m.objects) {
+    if (e.motion_rot_mean_deg) {
+      EXPECT_LT(*e.motion_rot_mean_deg, 10.0) << "object " << e.gt_id;
+    }
+  }
+  EXPECT_FALSE(io::ParseKittiLabels(run.out_dir / "objects.txt").empty());
 }
 
 // The joint camera-object window bundle adjustment in `run` (backend.enabled, opt-in) on the same room: the
