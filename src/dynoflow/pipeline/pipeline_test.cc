@@ -116,9 +116,11 @@ TEST(PipelineTest, RunSequenceWritesOutputs) {
 
 // A synthetic room (RGB-D, people walking through; seed 3) of `frames` frames in dir/seq, run with
 // `options` into dir/out.
-std::pair<RunSummary, RunOptions> RunIndoor(const test::TempDir& dir, int frames, const PipelineOptions& options) {
+// A synthetic sequence (seed 3) written to dir/seq and run into dir/out.
+std::pair<RunSummary, RunOptions> RunSynthetic(const test::TempDir& dir, const std::string& preset, int frames,
+                                               const PipelineOptions& options) {
   synth::SynthOptions synth;
-  synth.preset = "indoor";
+  synth.preset = preset;
   synth.frames = frames;
   synth.seed = 3;
   synth::WriteSequence(synth, dir.path() / "seq");
@@ -126,6 +128,10 @@ std::pair<RunSummary, RunOptions> RunIndoor(const test::TempDir& dir, int frames
   RunOptions run;
   run.out_dir = dir.path() / "out";
   return {RunSequence(*dataset, options, run), run};
+}
+
+std::pair<RunSummary, RunOptions> RunIndoor(const test::TempDir& dir, int frames, const PipelineOptions& options) {
+  return RunSynthetic(dir, "indoor", frames, options);
 }
 
 // The camera trajectory of a run against its ground truth.
@@ -214,18 +220,10 @@ TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
 // ahead, one car driving ahead): centre ATE 1.20 m, 0.33 deg per frame; the stereo estimator 0.9-1.0 m.
 TEST(PipelineTest, MonocularRunPlacesObjectsFromTheirBoxes) {
   test::TempDir dir;
-  synth::SynthOptions synth;
-  synth.preset = "driving";
-  synth.frames = 30;
-  synth.seed = 3;
-  synth::WriteSequence(synth, dir.path() / "seq");
-  const auto dataset = io::OpenDataset("dynoflow", dir.path() / "seq");
   PipelineOptions options;
   options.objects = true;
   options.odometry.mode = odometry::OdometryMode::kMono;
-  RunOptions run;
-  run.out_dir = dir.path() / "out";
-  const RunSummary s = RunSequence(*dataset, options, run);
+  const auto [s, run] = RunSynthetic(dir, "driving", 30, options);
   EXPECT_GE(s.objects, 5u);
   EXPECT_TRUE(s.warnings.empty() || s.warnings[0].find("object") == std::string::npos);
   const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir, eval::Alignment::kSim3);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "dynoflow/tracking/size_priors.h"
+#include "tests/support/kitti_rig.h"
 
 namespace dynoflow::tracking {
 namespace {
@@ -13,16 +14,6 @@ namespace {
 using Eigen::Vector3d;
 using geometry::SE3d;
 using geometry::SO3d;
-
-geometry::PinholeCamera KittiCamera() {
-  geometry::PinholeCamera c;
-  c.width = 1242;
-  c.height = 375;
-  c.fx = c.fy = 718.856;
-  c.cx = 607.193;
-  c.cy = 185.216;
-  return c;
-}
 
 // Points on the ground plane y = height (camera frame, y down) ahead of the camera, and others at least
 // half the height above it (facades, cars).
@@ -48,7 +39,7 @@ TEST(MonocularObjectsTest, CameraHeightFromGroundPoints) {
 // is 2 m (the ground lies 0.825 units below the camera for a 1.65 m camera height): it is placed at half
 // its metric distance, with half the prior's size, and a second frame gives it the same identity.
 TEST(MonocularObjectsTest, CarFromItsBoxInOdometryUnits) {
-  const geometry::PinholeCamera camera = KittiCamera();
+  const geometry::PinholeCamera camera = test::KittiRig().left;
   const Vector3d size = ClassSizePrior(io::ObjectClass::kCar)->size;
   const SE3d T_c_o(GroundYawRotation(Vector3d(0, -1, 0), 0.3), Vector3d(3.0, 1.65 - size.z() / 2, 20.0));
   const cv::Rect2d box = *ProjectCuboid(T_c_o, size, camera);

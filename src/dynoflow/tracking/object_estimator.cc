@@ -385,7 +385,9 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
   for (size_t i = 0; i < p_c.size(); i += stride) query.push_back(p_c[i]);
   std::vector<float> model_f;
   model_f.reserve(3 * model.size());
-  for (const Vector3d& m : model) model_f.insert(model_f.end(), {float(m.x()), float(m.y()), float(m.z())});
+  for (const Vector3d& m : model) {
+    for (int k = 0; k < 3; ++k) model_f.push_back(static_cast<float>(m(k)));
+  }
   const cvflann::Matrix<float> model_m(model_f.data(), model.size(), 3);
   cvflann::KDTreeSingleIndex<cvflann::L2_Simple<float>> tree(model_m, cvflann::KDTreeSingleIndexParams());
   tree.buildIndex();
