@@ -18,6 +18,8 @@ Status GroundHeightOptions::Validate() const {
   if (!(inlier_ratio > 0)) return Status::Error("inlier_ratio must be > 0");
   if (min_inliers < 3) return Status::Error("min_inliers must be >= 3");
   if (iterations < 1) return Status::Error("iterations must be >= 1");
+  if (!(min_support_ratio > 0 && min_support_ratio <= 1)) return Status::Error("min_support_ratio must be in (0, 1]");
+  if (max_planes < 1) return Status::Error("max_planes must be >= 1");
   return Status::Ok();
 }
 
@@ -40,36 +42,59 @@ std::optional<double> EstimateCameraHeight(const std::vector<Vector3d>& points_c
   const double min_cos = std::cos(options.max_tilt_deg * std::numbers::pi / 180.0);
 
   std::mt19937 rng(17);
-  std::uniform_int_distribution<size_t> pick(0, below.size() - 1);
-  int best_inliers = 0;
-  double best_height = 0.0;
-  for (int it = 0; it < options.iterations; ++it) {
-    const Vector3d& a = below[pick(rng)];
-    const Vector3d& b = below[pick(rng)];
-    const Vector3d& c = below[pick(rng)];
-    Vector3d n = (b - a).cross(c - a);
-    if (n.norm() < 1e-12) continue;
-    n.normalize();
-    if (n.dot(up_c) < 0) n = -n;
-    if (n.dot(up_c) < min_cos) continue;
-    // The plane n . p = n . a; the camera (origin) lies -n . a above it.
-    const double offset = n.dot(a);
-    if (!(offset < 0)) continue;
-    int inliers = 0;
-    double sum = 0.0;
-    for (const Vector3d& p : below) {
-      if (std::abs(n.dot(p) - offset) <= tolerance) {
-        ++inliers;
-        sum += n.dot(p);
+  // The plane with the most inliers among `candidates` (nullopt below min_inliers); its inliers are removed.
+  const auto best_plane = [&](std::vector<Vector3d>& candidates) -> std::optional<std::pair<int, double>> {
+    if (static_cast<int>(candidates.size()) < options.min_inliers) return std::nullopt;
+    std::uniform_int_distribution<size_t> pick(0, candidates.size() - 1);
+    int best_inliers = 0;
+    Vector3d best_n = Vector3d::Zero();
+    double best_offset = 0.0;
+    for (int it = 0; it < options.iterations; ++it) {
+      const Vector3d& a = candidates[pick(rng)];
+      const Vector3d& b = candidates[pick(rng)];
+      const Vector3d& c = candidates[pick(rng)];
+      Vector3d n = (b - a).cross(c - a);
+      if (n.norm() < 1e-12) continue;
+      n.normalize();
+      if (n.dot(up_c) < 0) n = -n;
+      if (n.dot(up_c) < min_cos) continue;
+      // The plane n . p = n . a; the camera (origin) lies -n . a above it.
+      const double offset = n.dot(a);
+      if (!(offset < 0)) continue;
+      int inliers = 0;
+      for (const Vector3d& p : candidates) inliers += std::abs(n.dot(p) - offset) <= tolerance;
+      if (inliers > best_inliers) {
+        best_inliers = inliers;
+        best_n = n;
+        best_offset = offset;
       }
     }
-    if (inliers > best_inliers) {
-      best_inliers = inliers;
-      best_height = -sum / inliers;  // refitted: the inliers' mean offset along the normal
+    if (best_inliers < options.min_inliers) return std::nullopt;
+    double sum = 0.0;
+    std::vector<Vector3d> rest;
+    for (const Vector3d& p : candidates) {
+      if (std::abs(best_n.dot(p) - best_offset) <= tolerance) {
+        sum += best_n.dot(p);
+      } else {
+        rest.push_back(p);
+      }
     }
+    candidates.swap(rest);
+    return std::pair{best_inliers, -sum / best_inliers};  // refitted: the inliers' mean offset
+  };
+  // The ground is the lowest well-supported level plane: tables, seats and car roofs lie above it, and
+  // indoors they may hold more points than the floor. Planes are found one after another, each without the
+  // points of those before.
+  std::optional<double> lowest;
+  int first_inliers = 0;
+  for (int round = 0; round < options.max_planes; ++round) {
+    const auto plane = best_plane(below);
+    if (!plane) break;
+    if (round == 0) first_inliers = plane->first;
+    if (plane->first < options.min_support_ratio * first_inliers) break;
+    if (!lowest || plane->second > *lowest) lowest = plane->second;
   }
-  if (best_inliers < options.min_inliers) return std::nullopt;
-  return best_height;
+  return lowest;
 }
 
 Status MonocularObjectOptions::Validate() const {

@@ -30,14 +30,18 @@
 
 namespace dynoflow::tracking {
 
-// The height of the camera (at the origin of frame c) above the ground among `points_c`, in their units:
-// the plane with the most points within `inlier_ratio` of their median distance, among planes through
-// three points below the camera whose normal is within `max_tilt_deg` of `up_c`. Nullopt with fewer than
-// `min_inliers` points on it. Deterministic (RANSAC with a fixed seed).
+// The height of the camera (at the origin of frame c) above the ground among `points_c`, in their units.
+// Up to `max_planes` level planes are found one after another by RANSAC among the points below the camera
+// (normal within `max_tilt_deg` of `up_c`; inliers within `inlier_ratio` of the points' median distance),
+// each without the inliers of those before, while they keep `min_inliers` points and `min_support_ratio`
+// of the first one's; the ground is the lowest (a table top or a seat may hold more points than the floor).
+// Nullopt without one. Deterministic (fixed seed).
 struct GroundHeightOptions {
   double max_tilt_deg = 10.0;
   double inlier_ratio = 0.01;
   int min_inliers = 15;
+  double min_support_ratio = 0.3;
+  int max_planes = 3;
   int iterations = 200;
 
   Status Validate() const;

@@ -31,6 +31,13 @@ TEST(MonocularObjectsTest, CameraHeightFromGroundPoints) {
   const std::optional<double> h = EstimateCameraHeight(points, Vector3d(0, -1, 0));
   ASSERT_TRUE(h.has_value());
   EXPECT_NEAR(*h, 0.8, 1e-9);
+  // A table top 0.5 below the camera holding more points than the floor: the floor is the ground.
+  std::vector<Vector3d> room = points;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 300; ++i) room.emplace_back(u(rng), 0.5, 3.0 + u(rng));
+  const std::optional<double> floor = EstimateCameraHeight(room, Vector3d(0, -1, 0));
+  ASSERT_TRUE(floor.has_value());
+  EXPECT_NEAR(*floor, 0.8, 1e-9);
   // Too few points below the camera: unknown.
   EXPECT_FALSE(EstimateCameraHeight({Vector3d(0, 1, 5), Vector3d(1, 1, 5)}, Vector3d(0, -1, 0)).has_value());
 }
