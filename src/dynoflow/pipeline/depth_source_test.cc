@@ -77,7 +77,8 @@ TEST(DepthSourceTest, StereoDepthOfAPlaneAndOnlyTheRowsAskedFor) {
 TEST(DepthSourceTest, MonocularAndUnrectifiedStereoHaveNoDepth) {
   PlaneScene scene;
   EXPECT_FALSE(DepthSource(scene.info, odometry::OdometryMode::kMono).available());
-  scene.info.stereo->T_l_r = geometry::SE3d(geometry::SO3d::Exp(Eigen::Vector3d(0, 0.1, 0)), Eigen::Vector3d(0.54, 0, 0));
+  scene.info.stereo->T_l_r =
+      geometry::SE3d(geometry::SO3d::Exp(Eigen::Vector3d(0, 0.1, 0)), Eigen::Vector3d(0.54, 0, 0));
   const DepthSource unrectified(scene.info, odometry::OdometryMode::kStereo);
   EXPECT_FALSE(unrectified.available());
   EXPECT_NE(unrectified.UnavailableReason().find("unrectified"), std::string::npos);

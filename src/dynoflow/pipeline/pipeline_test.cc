@@ -230,9 +230,9 @@ TEST(PipelineTest, MonocularRunPlacesObjectsFromTheirBoxes) {
   ASSERT_TRUE(camera.ok());
   eval::ObjectMetricsOptions o;
   o.min_frames_for_median = 10;
-  const eval::ObjectMetrics m =
-      eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
-                                 io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), o, camera->S_gt_est);
+  const eval::ObjectMetrics m = eval::ComputeObjectMetrics(
+      io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
+      io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), o, camera->S_gt_est);
   ASSERT_GE(m.medians.num_objects, 5);
   EXPECT_LT(*m.medians.centre_ate_m, 1.5);
   EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.5);

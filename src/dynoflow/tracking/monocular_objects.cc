@@ -158,8 +158,8 @@ std::vector<ObjectEstimate> MonocularObjectEstimator::Process(
     const io::ObjectClass cls = cls_it != classes.end() ? cls_it->second : io::ObjectClass::kUnknown;
     const std::optional<SizePrior> prior = ClassSizePrior(cls);
     if (!prior || box.width < options_.min_box_px || box.height < options_.min_box_px) continue;
-    auto [it, is_new] = tracks_.try_emplace(id, Track{ObjectMotionFilter(options_.filter), std::nullopt, 0, 0});
-    Track& track = it->second;
+    Track& track =
+        tracks_.try_emplace(id, Track{ObjectMotionFilter(options_.filter), std::nullopt, 0, 0}).first->second;
 
     // The yaw from the ground travel once it is long enough (in the camera's ground frame of the fit).
     std::optional<double> yaw;
