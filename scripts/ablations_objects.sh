@@ -27,6 +27,7 @@ runs=(
   "indoor|object model: 2D:3D point-to-plane 1:1|$bk --set backend.object_depth=point_to_plane --set backend.reprojection_to_point_to_plane_ratio=1"
   "indoor|object model: 2D:3D point-to-plane 1:2|$bk --set backend.object_depth=point_to_plane --set backend.reprojection_to_point_to_plane_ratio=0.5"
   "indoor|object model: 2D:3D point-to-plane 1:4|$bk --set backend.object_depth=point_to_plane --set backend.reprojection_to_point_to_plane_ratio=0.25"
+  "indoor|object model: 2D:3D point-to-plane 1:100 (about 3D only)|$bk --set backend.object_depth=point_to_plane --set backend.reprojection_to_point_to_plane_ratio=0.01"
   "indoor|object model; keyframes every frame|$bk --set odometry.keyframe.max_interval=1"
   "indoor|object model; keyframes at most every 20 frames, 30 px|$bk --set odometry.keyframe.max_interval=20 --set odometry.keyframe.min_parallax_px=30"
   "driving|moving points used as static (masks none)|--masks none"
