@@ -253,9 +253,9 @@ std::vector<VisualOdometry::Measurement> VisualOdometry::Measure(const flow::Fra
   return measurements;
 }
 
-optimization::CameraModel VisualOdometry::Model() const {
-  const bool offset = model_.kind == optimization::CameraModel::Kind::kRectifiedStereo && stereo_cx_offset_px_ != 0.0;
-  return offset ? model_.WithRightCxOffset(stereo_cx_offset_px_) : model_;
+optimization::CameraModel BundleSetup::CurrentModel() const {
+  const bool offset = model.kind == optimization::CameraModel::Kind::kRectifiedStereo && stereo_cx_offset_px != 0.0;
+  return offset ? model.WithRightCxOffset(stereo_cx_offset_px) : model;
 }
 
 BundleSetup VisualOdometry::GlobalBundleSetup() const {

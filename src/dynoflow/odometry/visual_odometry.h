@@ -44,6 +44,9 @@ struct BundleSetup {
   optimization::CameraModel model;
   double stereo_cx_offset_px = 0.0;
   optimization::StereoCxOffsetOptions offset;
+
+  // How the optimiser sees a frame now: the model with the current right-cx offset applied.
+  optimization::CameraModel CurrentModel() const;
 };
 
 struct OdometryResult {
@@ -101,9 +104,7 @@ class VisualOdometry {
   // stereo mode with a rectified rig.
   bool EstimatesStereoCxOffset() const { return estimate_cx_offset_; }
   double StereoCxOffset() const { return stereo_cx_offset_px_; }
-  // How the optimiser sees a frame (stereo, RGB-D as virtual stereo, or monocular), with the current
-  // right-cx offset applied when it is estimated.
-  optimization::CameraModel Model() const;
+  // How the optimiser sees a frame (stereo, RGB-D as virtual stereo, or monocular) and the right-cx offset.
   BundleSetup GlobalBundleSetup() const;
   const OdometryOptions& options() const { return options_; }
   const TimingStats& Timings() const { return timings_; }  // every frame so far

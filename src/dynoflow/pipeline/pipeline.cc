@@ -101,7 +101,6 @@ class VoFrontend final : public Frontend {
   std::vector<odometry::StaticObservation> LastKeyframeObservations() const override {
     return last_keyframe_observations_;
   }
-  std::optional<optimization::CameraModel> Model() const override { return odometry_.Model(); }
   std::optional<odometry::BundleSetup> GlobalBundleSetup() const override { return odometry_.GlobalBundleSetup(); }
   std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const override { return odometry_.Landmarks(); }
 
@@ -323,6 +322,7 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
         frame, {r.T_w_c, r.pose_valid, frontend_->LastFlow(), frontend_->LastBackwardFlow()}, timings_);
   if (graph_ && r.pose_valid) graph_->Add(r.id, r.T_w_c, r.keyframe, frontend_->LastKeyframeObservations());
   if (objects_ && r.pose_valid) {
+    const std::optional<odometry::BundleSetup> setup = frontend_->GlobalBundleSetup();
     ObjectStage::Input input{instances.mask,
                              instances.classes,
                              r.T_w_c,
@@ -330,7 +330,7 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
                              frontend_->LastFlow(),
                              frontend_->LastBackwardFlow(),
                              frontend_->LastStaticObservations(),
-                             frontend_->Model()};
+                             setup ? std::optional(setup->CurrentModel()) : std::nullopt};
     const ObjectStage::Output out = objects_->Process(frame, std::move(input), timings_);
     r.T_w_c = out.T_w_c;
     r.num_objects = static_cast<int>(std::count_if(out.objects.begin(), out.objects.end(),

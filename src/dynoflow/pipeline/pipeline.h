@@ -98,11 +98,11 @@ class Frontend {
   // The dense flow from the previous to the last frame and back (CV_32FC2), empty when the tracker has none.
   virtual cv::Mat LastFlow() const { return {}; }
   virtual cv::Mat LastBackwardFlow() const { return {}; }
-  // The static landmarks the last pose rests on, and how the optimiser sees a frame (none: no such model).
+  // The static landmarks the last pose rests on.
   virtual std::vector<odometry::StaticObservation> LastStaticObservations() const { return {}; }
   // The last frame's observations of landmarks when it was a keyframe (its own new landmarks included).
   virtual std::vector<odometry::StaticObservation> LastKeyframeObservations() const { return {}; }
-  virtual std::optional<optimization::CameraModel> Model() const { return std::nullopt; }
+  // How the optimiser sees a frame and the right-cx offset (none: no such model).
   virtual std::optional<odometry::BundleSetup> GlobalBundleSetup() const { return std::nullopt; }
   // The static landmarks the tracker keeps now (world frame).
   virtual std::vector<std::pair<LandmarkId, Eigen::Vector3d>> StaticMap() const { return {}; }
