@@ -144,6 +144,15 @@ Expected<eval::TrajectoryMetrics> CameraMetrics(const std::filesystem::path& out
   return eval::ComputeTrajectoryMetrics(est, gt, options);
 }
 
+// The run's objects against the sequence's ground truth (dir/seq), its world mapped by the camera alignment.
+eval::ObjectMetrics RunObjectMetrics(const test::TempDir& dir, const RunOptions& run,
+                                     const eval::TrajectoryMetrics& camera,
+                                     const eval::ObjectMetricsOptions& options = {}) {
+  return eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
+                                    io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), options,
+                                    camera.S_gt_est);
+}
+
 // The visual odometry on a synthetic RGB-D room with people walking through it: the static map keeps no point
 // on the movers, and the (experimental) object stage writes trajectories for them.
 TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
@@ -230,9 +239,7 @@ TEST(PipelineTest, MonocularRunPlacesObjectsFromTheirBoxes) {
   ASSERT_TRUE(camera.ok());
   eval::ObjectMetricsOptions o;
   o.min_frames_for_median = 10;
-  const eval::ObjectMetrics m = eval::ComputeObjectMetrics(
-      io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
-      io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), o, camera->S_gt_est);
+  const eval::ObjectMetrics m = RunObjectMetrics(dir, run, *camera, o);
   ASSERT_GE(m.medians.num_objects, 5);
   EXPECT_LT(*m.medians.centre_ate_m, 1.5);
   EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.5);
@@ -259,9 +266,7 @@ TEST(PipelineTest, BackendRefinesCamerasAndObjectsTogether) {
   const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(run.out_dir);
   ASSERT_TRUE(camera.ok());
   EXPECT_LT(camera->ate_rmse_m, 0.002);
-  const eval::ObjectMetrics m =
-      eval::ComputeObjectMetrics(io::ReadObjectsGt(dir.path() / "seq" / "objects_gt.csv"),
-                                 io::ReadObjectTrajectories(run.out_dir / "object_trajectories.csv"), {}, camera->S_gt_est);
+  const eval::ObjectMetrics m = RunObjectMetrics(dir, run, *camera);
   ASSERT_TRUE(m.medians.motion_trans_rmse_m && m.medians.motion_rot_mean_deg);
   EXPECT_LT(*m.medians.motion_trans_rmse_m, 0.02);
   EXPECT_LT(*m.medians.motion_rot_mean_deg, 0.8);
