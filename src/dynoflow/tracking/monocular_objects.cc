@@ -153,6 +153,7 @@ std::vector<ObjectEstimate> MonocularObjectEstimator::Process(
   GroundPlane ground;
   ground.up_c = up_c;
   ground.camera_height_m = options_.camera_height_m;
+  const Eigen::Matrix3d R_g_w = GroundRotation(up_c).transpose() * T_w_c.so3().inverse().matrix();
   for (const auto& [id, box] : boxes) {
     const auto cls_it = classes.find(id);
     const io::ObjectClass cls = cls_it != classes.end() ? cls_it->second : io::ObjectClass::kUnknown;
@@ -167,7 +168,7 @@ std::vector<ObjectEstimate> MonocularObjectEstimator::Process(
       Vector3d d_w = track.filter.T_w_o().translation() - *track.first_position_w;
       d_w -= *up_w_ * up_w_->dot(d_w);
       if (d_w.norm() * *metres_per_unit >= options_.min_heading_displacement_m) {
-        const Vector3d h_g = GroundRotation(up_c).transpose() * (T_w_c.so3().inverse() * d_w);
+        const Vector3d h_g = R_g_w * d_w;
         yaw = std::atan2(-h_g.z(), h_g.x());
       }
     }
