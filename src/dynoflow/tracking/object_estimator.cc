@@ -135,6 +135,10 @@ Status ObjectEstimatorOptions::Validate() const {
   if (!(motion_gate_chi2 >= 0.0)) return Status::Error("motion_gate_chi2 must be >= 0");
   if (gate_after_frames < 1) return Status::Error("gate_after_frames must be >= 1");
   if (gate_reset_frames < 0) return Status::Error("gate_reset_frames must be >= 0");
+  if (!(stationary_max_lr >= 0.0 && moving_min_lr >= stationary_max_lr)) {
+    return Status::Error("need 0 <= stationary_max_lr <= moving_min_lr");
+  }
+  if (stationary_frames < 1 || moving_frames < 1) return Status::Error("stationary_frames and moving_frames must be >= 1");
   if (!(max_turn_rate_rad_s > 0.0) || !(max_vehicle_turn_rate_rad_s > 0.0)) {
     return Status::Error("max_turn_rate_rad_s and max_vehicle_turn_rate_rad_s must be > 0");
   }
@@ -321,6 +325,32 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
   *rmse_m = std::sqrt(sq / static_cast<double>(best.size()));
   *inliers = std::move(best);
   return T_best;
+}
+
+double ObjectEstimator::MotionLikelihoodRatio(const std::vector<PointCorrespondence>& points,
+                                              const std::vector<int>& inliers, const SE3d& T_cur_prev,
+                                              const SE3d& T_static) const {
+  const double cap = perception::ChiSquareQuantile(options_.inlier_probability, 3);
+  double ratio = 0.0;
+  for (int i : inliers) {
+    const double still = perception::SceneFlowResidual(points[i], camera_, T_static, options_.noise).chi2;
+    const double moved = perception::SceneFlowResidual(points[i], camera_, T_cur_prev, options_.noise).chi2;
+    ratio += std::min(still, cap) - std::min(moved, cap);
+  }
+  return ratio;
+}
+
+bool ObjectEstimator::HoldStationary(Track& track, double likelihood_ratio) const {
+  if (!options_.hold_stationary) return false;
+  // Votes count towards a change of state and reset at a vote against it.
+  const bool vote = track.stationary ? likelihood_ratio > options_.moving_min_lr
+                                     : likelihood_ratio <= options_.stationary_max_lr;
+  track.stationary_votes = vote ? track.stationary_votes + 1 : 0;
+  if (track.stationary_votes >= (track.stationary ? options_.moving_frames : options_.stationary_frames)) {
+    track.stationary = !track.stationary;
+    track.stationary_votes = 0;
+  }
+  return track.stationary;
 }
 
 SE3d ObjectEstimator::PlanarMotion(const SE3d& H_w, const Vector3d& up_w, const std::vector<PointCorrespondence>& points,
@@ -545,6 +575,7 @@ ObjectEstimate ObjectEstimator::MakeEstimate(const Track& track, const SE3d& T_w
   ObjectEstimate e;
   e.observation = observation;
   e.confirmed = track.orientation_fixed;
+  e.stationary = track.stationary;
   ObjectState& s = e.state;
   s.id = track.id;
   s.cls = track.cls;
@@ -600,9 +631,14 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
         std::vector<int> inliers;
         if (const auto T_cur_prev = EstimateMotion(corr, &inliers, &rmse)) {
           num_inliers = static_cast<int>(inliers.size());
-          H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();
-          if (options_.planar_motion) {
-            H_w = PlanarMotion(*H_w, track.T_w_b.so3() * track.up_b, corr, inliers, prev_T_w_c_, frame.T_w_c);
+          const SE3d T_static = frame.T_w_c.inverse() * prev_T_w_c_;
+          if (HoldStationary(track, MotionLikelihoodRatio(corr, inliers, *T_cur_prev, T_static))) {
+            H_w = SE3d();
+          } else {
+            H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();
+            if (options_.planar_motion) {
+              H_w = PlanarMotion(*H_w, track.T_w_b.so3() * track.up_b, corr, inliers, prev_T_w_c_, frame.T_w_c);
+            }
           }
           T_w_b_new = *H_w * track.T_w_b;
           observation = ObjectObservation::kTracked;

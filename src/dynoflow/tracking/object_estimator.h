@@ -23,7 +23,9 @@
 //      box refinements do not look like motion;
 //   5. ObjectMotionFilter on the body pose gives the velocities (and optionally the smoothed pose); a
 //      measurement far outside its prediction (motion_gate_chi2) is rejected.
-// Static (parked) objects get H_w = identity up to noise. Deterministic for given options and inputs.
+// An object whose measured motions are, several frames in a row, no better than none (the likelihood ratio
+// of hold_stationary) is held still: H_w = identity exactly, until its motion is clear again. Deterministic
+// for given options and inputs.
 
 #include <array>
 #include <cstdint>
@@ -133,6 +135,20 @@ struct ObjectEstimatorOptions {
   int gate_reset_frames = 1;
   bool smooth_pose = false;  // output the filtered pose instead of the measured one
 
+  // Stationary objects (parked cars, people standing). A tracked frame's evidence of motion is the
+  // likelihood ratio of the measured motion against none: the sum over its inliers of the scene-flow chi2
+  // under "static" minus that under the motion, each capped at the inlier threshold. Under a static object
+  // it is ~chi2(6) for exact noise; SGBM noise is heavier (synthetic driving, parked cars: median 16,
+  // 90 % 70, 99 % 200; moving cars mostly 150-3500, a car braking to a halt 55-120). An object with
+  // stationary_frames ratios in a row at most stationary_max_lr is held: its pose stays where it is (the
+  // measured motion of a parked car at 30 m is noise of 0.1-0.7 m a frame) until moving_frames ratios in a
+  // row exceed moving_min_lr.
+  bool hold_stationary = true;
+  double stationary_max_lr = 40.0;
+  double moving_min_lr = 100.0;
+  int stationary_frames = 3;
+  int moving_frames = 2;
+
   Status Validate() const;
 };
 
@@ -153,6 +169,7 @@ struct ObjectEstimate {
   // Seen for at least confirm_frames frames: the box orientation is fixed. Tentative objects may still turn
   // their box frame.
   bool confirmed = false;
+  bool stationary = false;  // held still (ObjectEstimatorOptions::hold_stationary)
   // The measured rigid motion from the previous to this frame (kTracked and kRefound after a tracked frame;
   // else absent): in the world, H_w = T_w_o(k) T_w_o(k-1)^-1 (p_w(k) = H_w p_w(k-1) for the object's
   // points), and in the object frame, motion_o = T_w_o(k-1)^-1 T_w_o(k) for a box frame fixed to the object.
@@ -217,6 +234,8 @@ class ObjectEstimator {
     int frames_measured = 0;
     int lost_frames = 0;
     int gate_rejections = 0;  // consecutive measurements rejected by the innovation gate
+    bool stationary = false;
+    int stationary_votes = 0;  // consecutive tracked frames voting to hold the object, or to release it
     std::optional<geometry::SE3d> last_T_w_o;  // output pose of the previous frame
   };
 
@@ -227,6 +246,13 @@ class ObjectEstimator {
   // Camera-frame motion p_cur = T * p_prev by RANSAC + refinement; nullopt with too few inliers.
   std::optional<geometry::SE3d> EstimateMotion(const std::vector<perception::PointCorrespondence>& points,
                                                std::vector<int>* inliers, double* rmse_m);
+  // The evidence that the points moved by T_cur_prev rather than not at all (the camera's motion T_static):
+  // the likelihood ratio of ObjectEstimatorOptions::hold_stationary over the inliers.
+  double MotionLikelihoodRatio(const std::vector<perception::PointCorrespondence>& points,
+                               const std::vector<int>& inliers, const geometry::SE3d& T_cur_prev,
+                               const geometry::SE3d& T_static) const;
+  // Whether the track is held still this frame, given the frame's likelihood ratio (updates the votes).
+  bool HoldStationary(Track& track, double likelihood_ratio) const;
   // The world motion H_w with its rotation projected onto a yaw about up_w, translation refitted to the
   // inliers (weighted by their depth noise).
   geometry::SE3d PlanarMotion(const geometry::SE3d& H_w, const Eigen::Vector3d& up_w,

@@ -312,6 +312,41 @@ TEST(ObjectEstimatorTest, StaticObjectHasZeroVelocity) {
     EXPECT_LT(AngleDeg(*e.H_w), 0.01) << "frame " << k;
     EXPECT_LT(e.state.v_w.norm(), 0.02) << "frame " << k;
     EXPECT_LT(e.state.omega_w.norm(), 2e-3) << "frame " << k;
+    // Held still from the third tracked frame on: exactly no motion.
+    EXPECT_EQ(e.stationary, k >= 3) << "frame " << k;
+    if (e.stationary) {
+      EXPECT_EQ(e.H_w->matrix(), Eigen::Matrix4d::Identity()) << "frame " << k;
+    }
+  }
+}
+
+// A car that drives, stops for six frames and drives on is held still only while it stands: from its third
+// still frame until the second frame it moves again (the first of those is still held), and its motion is
+// measured whenever it is not held.
+TEST(ObjectEstimatorTest, CarThatStopsIsHeldOnlyWhileItStands) {
+  const BoxScene scene;
+  const SE3d T_w_c = SE3d();
+  // 0.3 m a frame (3 m/s) across the view at 12 m; still in frames 5-10.
+  const auto travel = [](int k) { return 0.3 * (std::min(k, 4) + std::max(0, k - 10)); };
+  const auto pose = [&](int k) { return Yaw(0.0, Vector3d(-3.0 + travel(k), 0.5, 12.0)); };
+  ObjectEstimator estimator(scene.camera, BoxOptions());
+  for (int k = 0; k < 15; ++k) {
+    const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+    const auto estimates = estimator.Process(k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                                    : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev));
+    ASSERT_EQ(estimates.size(), 1u) << "frame " << k;
+    const ObjectEstimate& e = estimates[0];
+    if (k == 0) continue;
+    ASSERT_EQ(e.observation, ObjectObservation::kTracked) << "frame " << k;
+    ASSERT_TRUE(e.H_w.has_value());
+    const bool held = k >= 7 && k <= 11;
+    EXPECT_EQ(e.stationary, held) << "frame " << k;
+    const double moved = e.H_w->translation().norm();
+    if (held) {
+      EXPECT_EQ(moved, 0.0) << "frame " << k;
+    } else {
+      EXPECT_NEAR(moved, travel(k) - travel(k - 1), 2e-3) << "frame " << k;
+    }
   }
 }
 
