@@ -46,6 +46,26 @@ int LabelAt(const cv::Mat& mask, const Vector2d& uv) {
   return mask.at<int32_t>(static_cast<int>(r), static_cast<int>(c));
 }
 
+// Each point whose sigma exceeds `floor` moved along its (unit) ray towards the points' component-wise median
+// by k sigma, and not past the median's projection on the ray.
+std::vector<Vector3d> PullTowardsMedian(const std::vector<Vector3d>& points, const std::vector<Vector3d>& rays,
+                                        const std::vector<double>& sigmas, double k, double floor) {
+  if (points.empty() || !(k > 0)) return points;
+  Vector3d median;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> c(points.size());
+    for (size_t i = 0; i < points.size(); ++i) c[i] = points[i](a);
+    median(a) = Median(std::move(c));
+  }
+  std::vector<Vector3d> pulled(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double s = (points[i] - median).dot(rays[i]);
+    const double pull = sigmas[i] > floor ? std::min(k * sigmas[i], std::abs(s)) : 0.0;
+    pulled[i] = points[i] - rays[i] * std::copysign(pull, s);
+  }
+  return pulled;
+}
+
 // How the camera saw an object's box (frame x of the fit) in this frame.
 struct BoxView {
   Vector3d camera_x;      // camera centre
@@ -146,6 +166,7 @@ Status ObjectEstimatorOptions::Validate() const {
   if (max_model_points < cuboid.min_points) return Status::Error("max_model_points must be >= cuboid.min_points");
   if (up_w && !(std::abs(up_w->norm() - 1.0) < 1e-6)) return Status::Error("up_w must be a unit vector");
   if (const Status s = cuboid.Validate(); !s.ok()) return Status::Error("cuboid: " + s.message());
+  if (!(box_noise_pull >= 0)) return Status::Error("box_noise_pull must be >= 0");
   if (!(min_heading_displacement_m > 0)) return Status::Error("min_heading_displacement_m must be > 0");
   if (confirm_frames < 1) return Status::Error("confirm_frames must be >= 1");
   if (!(max_centre_shift_m >= 0)) return Status::Error("max_centre_shift_m must be >= 0");
@@ -392,7 +413,7 @@ std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& point
       const auto turned = FitCuboidToPoints(points_x, up_x, Vector3d(box.T_x_o.so3() * Vector3d::UnitZ()),
                                             options_.cuboid);
       if (turned.ok()) box = *turned;
-    }
+        }
   }
   BoxView view;
   view.camera_x = T_x_c.translation();
@@ -484,14 +505,40 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
 std::vector<Vector3d> ObjectEstimator::ModelPoints(const Track& track) {
   std::vector<Vector3d> points;
   points.reserve(track.model.size());
-  for (const auto& [key, v] : track.model) points.push_back(v.sum / v.count);
+  for (const auto& [key, v] : track.model) points.push_back(v.Mean());
   return points;
 }
 
+std::vector<Vector3d> ObjectEstimator::BoxPoints(const Track& track) const {
+  std::vector<Vector3d> points, rays;
+  std::vector<double> sigmas;
+  for (const auto& [key, v] : track.model) {
+    points.push_back(v.Mean());
+    rays.push_back(v.ray);
+    sigmas.push_back(v.sigma);
+  }
+  return PullTowardsMedian(points, rays, sigmas, options_.box_noise_pull, PullFloor(track.cls));
+}
+
+double ObjectEstimator::PullFloor(io::ObjectClass cls) const {
+  const auto prior = options_.complete_with_size_prior ? ClassSizePrior(cls) : std::nullopt;
+  if (!prior) return options_.voxel_size_m;
+  return std::max(options_.voxel_size_m, options_.seen_side_max_noise_ratio * prior->size.head<2>().minCoeff());
+}
+
 void ObjectEstimator::AddToModel(Track& track, const std::vector<Vector3d>& p_c, const SE3d& T_w_c) const {
+  if (p_c.empty()) return;
   const SE3d T_b_c = track.T_w_b.inverse() * T_w_c;
-  for (const Vector3d& p : p_c) {
-    const Vector3d p_b = T_b_c * p;
+  std::vector<double> sigmas(p_c.size());
+  for (size_t i = 0; i < p_c.size(); ++i) sigmas[i] = std::max(options_.noise.DepthSigma(p_c[i].z()), 1e-6);
+  if (static_cast<int>(track.model.size()) >= options_.max_model_points) {
+    // A full model makes room for a sharper view: voxels seen only through more than twice this view's
+    // (median) depth noise, and coarser than a voxel, go.
+    const double limit = std::max(2.0 * Median(sigmas), options_.voxel_size_m);
+    std::erase_if(track.model, [&](const auto& kv) { return kv.second.sigma > limit; });
+  }
+  for (size_t i = 0; i < p_c.size(); ++i) {
+    const Vector3d p_b = T_b_c * p_c[i];
     const std::array<int, 3> key{static_cast<int>(std::floor(p_b.x() / options_.voxel_size_m)),
                                  static_cast<int>(std::floor(p_b.y() / options_.voxel_size_m)),
                                  static_cast<int>(std::floor(p_b.z() / options_.voxel_size_m))};
@@ -499,14 +546,21 @@ void ObjectEstimator::AddToModel(Track& track, const std::vector<Vector3d>& p_c,
     if (it == track.model.end()) {
       if (static_cast<int>(track.model.size()) >= options_.max_model_points) continue;
       it = track.model.emplace(key, Voxel{}).first;
+      it->second.sigma = std::numeric_limits<double>::infinity();
     }
-    it->second.sum += p_b;
-    ++it->second.count;
+    Voxel& v = it->second;
+    const double w = 1.0 / (sigmas[i] * sigmas[i]);
+    v.sum += w * p_b;
+    v.weight += w;
+    if (sigmas[i] < v.sigma) {
+      v.sigma = sigmas[i];
+      v.ray = T_b_c.so3() * p_c[i].normalized();
+    }
   }
 }
 
 void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c, ImageCut cut) const {
-  const std::vector<Vector3d> points_b = ModelPoints(track);
+  const std::vector<Vector3d> points_b = BoxPoints(track);
 
   std::optional<Vector3d> motion_heading;
   const Vector3d d = track.displacement_b - track.up_b * track.up_b.dot(track.displacement_b);
@@ -550,12 +604,18 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
   track.cls = cls;
   track.filter = ObjectMotionFilter(options_.filter);
   const Vector3d up_w = options_.up_w ? *options_.up_w : Vector3d(T_w_c.so3() * Vector3d(0, -1, 0));
-  std::vector<Vector3d> p_w;
+  std::vector<Vector3d> p_w, rays_w;
+  std::vector<double> sigmas;
   p_w.reserve(p_c.size());
-  for (const Vector3d& p : p_c) p_w.push_back(T_w_c * p);
+  for (const Vector3d& p : p_c) {
+    p_w.push_back(T_w_c * p);
+    rays_w.push_back(T_w_c.so3() * p.normalized());
+    sigmas.push_back(options_.noise.DepthSigma(p.z()));
+  }
   // The body frame is the first box: ground-aligned, origin at its centre.
   std::array<bool, 3> seen_whole{};  // not kept: the box may still turn
-  if (const auto box = FitBox(p_w, up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
+  if (const auto box = FitBox(PullTowardsMedian(p_w, rays_w, sigmas, options_.box_noise_pull, PullFloor(cls)),
+                              up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
     track.T_w_b = box->T_x_o;
     track.size = box->size;
   } else {

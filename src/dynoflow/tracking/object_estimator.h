@@ -113,6 +113,12 @@ struct ObjectEstimatorOptions {
   double seen_side_min_view_angle_deg = 10.0;
   double seen_side_max_noise_ratio = 0.25;
   int cut_border_px = 2;  // an instance this close to an image border is cut by the image there
+  // Depth noise widens a point cloud along the viewing rays, and the box's quantiles sit in front of the
+  // surface by two sigma or more (SGBM at 33 m: 1.4 m). Where the noise is too large to see a side whole
+  // (above PullFloor, for a voxel's sharpest view), the box is fit to the points moved along their rays
+  // towards the points' median by box_noise_pull sigmas: a noisy view then gives where the surface is, not
+  // its shape, and the class prior completes it. 0 = the points as they are.
+  double box_noise_pull = 3.0;
   double min_heading_displacement_m = 0.5;  // accumulated motion (m) before the heading follows it
   int confirm_frames = 3;              // frames measured before the box orientation is fixed
   double max_centre_shift_m = 0.02;    // per frame, once confirmed
@@ -212,9 +218,14 @@ class ObjectEstimator {
     DepthBand band;
     ImageCut cut;
   };
+  // Accumulated points of one voxel (body frame), weighted by their depth information 1 / sigma^2, with the
+  // sharpest observation's depth sigma and viewing ray (unit, body frame), along which its error lies.
   struct Voxel {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    int count = 0;
+    double weight = 0.0;
+    double sigma = 0.0;
+    Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d Mean() const { return sum / weight; }
   };
   struct Track {
     ObjectId id;
@@ -272,6 +283,12 @@ class ObjectEstimator {
                                              const geometry::SE3d& T_b_c_init, int* num_inliers,
                                              double* rmse_m) const;
   static std::vector<Eigen::Vector3d> ModelPoints(const Track& track);  // voxel means, body frame
+  // The model points for the box: each moved along its ray towards the model's median by up to
+  // box_noise_pull sigmas (ObjectEstimatorOptions::box_noise_pull).
+  std::vector<Eigen::Vector3d> BoxPoints(const Track& track) const;
+  // The depth noise up to which points are not pulled: that at which the class prior's shorter ground side
+  // is still seen whole (seen_side_max_noise_ratio), at least a voxel.
+  double PullFloor(io::ObjectClass cls) const;
   void AddToModel(Track& track, const std::vector<Eigen::Vector3d>& p_c, const geometry::SE3d& T_w_c) const;
   void UpdateBox(Track& track, const geometry::SE3d& T_w_c, ImageCut cut) const;
   Track NewTrack(ObjectId id, io::ObjectClass cls, const std::vector<Eigen::Vector3d>& p_c,

@@ -189,6 +189,7 @@ TEST(ObjectEstimatorTest, SidesSeenWholeAreNotGrownToTheClassPrior) {
   const auto first_box = [&](const SE3d& T_w_o, const perception::NoiseModel& noise) {
     ObjectEstimatorOptions o = BoxOptions();
     o.noise = noise;
+    o.box_noise_pull = 0.0;  // the depth is exact here: nothing to pull (NoisyDepthDoesNotPullTheBox...)
     ObjectEstimator estimator(scene.camera, o);
     const auto e = estimator.Process(scene.Render(0, SE3d(), T_w_o));
     EXPECT_EQ(e.size(), 1u);
@@ -215,6 +216,38 @@ TEST(ObjectEstimatorTest, SidesSeenWholeAreNotGrownToTheClassPrior) {
   const SE3d far_corner = Yaw(0.6, Vector3d(3.0, 0.5, 25.0));
   const ObjectState noisy = first_box(far_corner, perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54));
   EXPECT_NEAR(noisy.size.x(), 3.88, 0.05);
+}
+
+// A car 22 m ahead seen from behind through stereo depth noise (sigma 1.5 m there): the box quantiles of
+// the raw points put its back face well in front of the car; pulled along their rays by three sigma, the
+// points put it within a few centimetres.
+TEST(ObjectEstimatorTest, NoisyDepthDoesNotPullTheBoxTowardsTheCamera) {
+  const BoxScene scene;
+  const SE3d behind = Yaw(-M_PI / 2, Vector3d(0.0, 0.5, 24.0));  // box x axis away from the camera
+  const double back_face = 24.0 - scene.size_lwh.x() / 2;
+  ObjectFrameInput f = scene.Render(0, SE3d(), behind);
+  const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> unit;
+  for (int r = 0; r < f.depth.rows; ++r) {
+    for (int c = 0; c < f.depth.cols; ++c) {
+      if (f.instance_mask.at<int32_t>(r, c) != kId) continue;
+      float& z = f.depth.at<float>(r, c);
+      z = static_cast<float>(z + stereo.DepthSigma(z) * unit(rng));
+    }
+  }
+  const auto back_face_of = [&](double pull) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.noise = stereo;
+    o.box_noise_pull = pull;
+    ObjectEstimator estimator(scene.camera, o);
+    const auto e = estimator.Process(f);
+    EXPECT_EQ(e.size(), 1u);
+    return e.empty() ? 0.0 : e[0].state.T_w_o.translation().z() - e[0].state.size.x() / 2;
+  };
+  EXPECT_LT(back_face_of(0.0), back_face - 1.0);
+  EXPECT_LT(back_face_of(2.0), back_face - 0.4);  // the Gaussian tails reach past 2 sigma
+  EXPECT_NEAR(back_face_of(3.0), back_face, 0.2);
 }
 
 // A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
