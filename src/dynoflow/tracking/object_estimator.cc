@@ -362,6 +362,7 @@ double ObjectEstimator::MotionLikelihoodRatio(const std::vector<PointCorresponde
 }
 
 bool ObjectEstimator::HoldStationary(Track& track, double likelihood_ratio) const {
+  if (likelihood_ratio > options_.moving_min_lr) track.seen_moving = true;
   if (!options_.hold_stationary) return false;
   // Votes count towards a change of state and reset at a vote against it.
   const bool vote = track.stationary ? likelihood_ratio > options_.moving_min_lr
@@ -564,7 +565,8 @@ void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c, ImageCut cut) c
 
   std::optional<Vector3d> motion_heading;
   const Vector3d d = track.displacement_b - track.up_b * track.up_b.dot(track.displacement_b);
-  if (d.norm() >= options_.min_heading_displacement_m) motion_heading = d.normalized();
+  // Only a clear motion gives a heading: a parked car's position noise adds up as well.
+  if (track.seen_moving && d.norm() >= options_.min_heading_displacement_m) motion_heading = d.normalized();
 
   // The heading (when known) orients the box until the object is confirmed; afterwards the orientation is
   // fixed to the object, since turning the box frame would read as object rotation.

@@ -141,7 +141,8 @@ struct ObjectEstimatorOptions {
   int gate_reset_frames = 1;
   bool smooth_pose = false;  // output the filtered pose instead of the measured one
 
-  // Stationary objects (parked cars, people standing). A tracked frame's evidence of motion is the
+  // Stationary objects (parked cars, people standing), and the heading: only an object whose motion was
+  // clear once (a ratio above moving_min_lr) takes its heading from its travel. A tracked frame's evidence of motion is the
   // likelihood ratio of the measured motion against none: the sum over its inliers of the scene-flow chi2
   // under "static" minus that under the motion, each capped at the inlier threshold. Under a static object
   // it is ~chi2(6) for exact noise; SGBM noise is heavier (synthetic driving, parked cars: median 16,
@@ -246,6 +247,7 @@ class ObjectEstimator {
     int lost_frames = 0;
     int gate_rejections = 0;  // consecutive measurements rejected by the innovation gate
     bool stationary = false;
+    bool seen_moving = false;  // a tracked frame's likelihood ratio exceeded moving_min_lr
     int stationary_votes = 0;  // consecutive tracked frames voting to hold the object, or to release it
     std::optional<geometry::SE3d> last_T_w_o;  // output pose of the previous frame
   };

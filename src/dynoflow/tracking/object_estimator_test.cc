@@ -250,6 +250,45 @@ TEST(ObjectEstimatorTest, NoisyDepthDoesNotPullTheBoxTowardsTheCamera) {
   EXPECT_NEAR(back_face_of(3.0), back_face, 0.2);
 }
 
+// A parked car seen from a corner through noisy stereo depth from a camera that drives towards it keeps
+// the yaw of its faces; a car driving across the view takes its heading from its travel.
+TEST(ObjectEstimatorTest, ParkedAndDrivingCarsGetTheirYaw) {
+  const BoxScene scene;
+  const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> unit;
+  const auto yaw_error_deg = [&](const auto& pose, const auto& camera, double noise) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.noise = stereo;
+    ObjectEstimator estimator(scene.camera, o);
+    double error = 0.0;
+    for (int k = 0; k < 10; ++k) {
+      const SE3d T_w_c_prev = camera(k - 1), T_w_o_prev = pose(k - 1);
+      ObjectFrameInput f = k == 0 ? scene.Render(0, camera(k), pose(k))
+                                  : scene.Render(k * kDt, camera(k), pose(k), &T_w_c_prev, &T_w_o_prev);
+      for (int r = 0; r < f.depth.rows; ++r) {
+        for (int c = 0; c < f.depth.cols; ++c) {
+          if (f.instance_mask.at<int32_t>(r, c) != kId) continue;
+          float& z = f.depth.at<float>(r, c);
+          z = static_cast<float>(z + noise * stereo.DepthSigma(z) * unit(rng));
+        }
+      }
+      const auto e = estimator.Process(f);
+      if (e.size() != 1u) return 180.0;
+      // The box x axis against the car's, modulo a half turn (a box has no front).
+      const double a = std::abs((pose(k).so3().inverse() * e[0].state.T_w_o.so3()).Log().y()) * 180.0 / M_PI;
+      error = std::min(a, 180.0 - a);
+    }
+    return error;
+  };
+  const SE3d parked = Yaw(0.6, Vector3d(1.5, 0.5, 10.0));
+  EXPECT_LT(yaw_error_deg([&](int) { return parked; }, [](int k) { return SE3d(SO3d(), Vector3d(0, 0, 0.3 * k)); }, 1.0),
+            10.0);
+  EXPECT_LT(yaw_error_deg([](int k) { return Yaw(0.0, Vector3d(-3.0 + 0.3 * k, 0.5, 12.0)); },
+                          [](int) { return SE3d(); }, 0.0),
+            1.0);
+}
+
 // A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
 // finds on the few points of a distant car) is predicted, not tracked; a person may turn that fast.
 TEST(ObjectEstimatorTest, ImplausibleTurnOfAVehicleIsRejected) {
