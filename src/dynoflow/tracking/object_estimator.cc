@@ -77,15 +77,15 @@ struct BoxView {
 // Sides of a ground-aligned box shorter than the class prior are grown to it unless they were seen whole
 // in this view or, as `seen_whole` (length, width, height; updated) says, in an earlier one.
 // A ground side (length: axis x, size 0; width: axis z, size 1) is seen whole when the camera sees the face
-// that spans it, at more than `min_view_angle_rad` from grazing, the depth noise is below `max_noise_ratio`
-// of the prior side, and the side does not run towards an image border (left or right) that cuts the
+// that spans it, at more than `min_view_angle_rad` from grazing, the depth noise is at most `max_sigma_m`,
+// and the side does not run towards an image border (left or right) that cuts the
 // object: then the measured extent is the object's, even when it is shorter than the prior. Seen face-on
 // (from within the other side's slab), through noisy depth or cut by the image, a side is grown: towards
 // the cut when it runs that way, else away from the camera (from within its own slab there is no away,
 // and it stays). The height (axis y, down; size 2) is seen whole unless the image cuts the object at the
 // top or bottom; it grows beyond the cut (both ways when cut at both).
 void CompleteWithPrior(Cuboid& cuboid, const Vector3d& prior_lwh, const BoxView& view, double min_view_angle_rad,
-                       double max_noise_ratio, std::array<bool, 3>& seen_whole) {
+                       double max_sigma_m, std::array<bool, 3>& seen_whole) {
   const Eigen::Matrix3d R_o_x = cuboid.T_x_o.so3().inverse().matrix();
   const Vector3d c_o = cuboid.T_x_o.inverse() * view.camera_x;
   const std::optional<Vector3d> cut_o =
@@ -100,7 +100,7 @@ void CompleteWithPrior(Cuboid& cuboid, const Vector3d& prior_lwh, const BoxView&
     const bool face_seen = std::abs(c_o(face_axis)) - cuboid.size(face_size) / 2.0 > min_offset;
     // The image cuts the sides that run towards the cut (both at 45 degrees).
     const bool cut = cut_o && std::abs((*cut_o)(axis)) >= 0.5;
-    if (face_seen && view.depth_sigma_m <= max_noise_ratio * prior && !cut) seen_whole[size_index] = true;
+    if (face_seen && view.depth_sigma_m <= max_sigma_m && !cut) seen_whole[size_index] = true;
     if (seen_whole[size_index] || !(extent < prior)) continue;
     double direction = 0.0;
     if (cut) {
@@ -186,6 +186,13 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
   // Areas first, so that large objects get a coarser grid.
   std::unordered_map<int32_t, int> area;
   std::unordered_map<int32_t, ImageCut> cut;
+  // The other instances each instance touches above, below, left and right of it: those nearer hide it
+  // there, and it goes on behind them.
+  enum Side { kTop, kBottom, kLeft, kRight };
+  std::map<std::pair<int32_t, int32_t>, std::array<bool, 4>> touches;  // (instance, other) -> sides
+  const auto touch = [&](int32_t label, int32_t other, Side side) {
+    if (other > 0 && other != label) touches[{label, other}][side] = true;
+  };
   const int border = options_.cut_border_px;
   for (int r = 0; r < mask.rows; ++r) {
     const int32_t* m = mask.ptr<int32_t>(r);
@@ -198,6 +205,10 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
       k.bottom |= bottom;
       k.left |= c <= border;
       k.right |= c >= mask.cols - 1 - border;
+      if (r > 0) touch(m[c], mask.ptr<int32_t>(r - 1)[c], kTop);
+      if (r + 1 < mask.rows) touch(m[c], mask.ptr<int32_t>(r + 1)[c], kBottom);
+      if (c > 0) touch(m[c], m[c - 1], kLeft);
+      if (c + 1 < mask.cols) touch(m[c], m[c + 1], kRight);
     }
   }
   std::unordered_map<int32_t, int> stride;
@@ -219,13 +230,29 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
       raw[ObjectId(m[c])].push_back({Vector2d(c, r), z});
     }
   }
+  std::map<int32_t, double> median_depth;
+  for (const auto& [id, samples] : raw) {
+    std::vector<double> z;
+    z.reserve(samples.size());
+    for (const Sample& s : samples) z.push_back(s.z);
+    median_depth[static_cast<int32_t>(id.value())] = Median(std::move(z));
+  }
+  for (const auto& [pair, sides] : touches) {
+    const auto self = median_depth.find(pair.first), other = median_depth.find(pair.second);
+    if (self == median_depth.end() || other == median_depth.end() || !(other->second < self->second)) continue;
+    ImageCut& k = cut[pair.first];
+    k.top |= sides[kTop];
+    k.bottom |= sides[kBottom];
+    k.left |= sides[kLeft];
+    k.right |= sides[kRight];
+  }
   std::map<ObjectId, ObjectSamples> out;
   for (auto& [id, samples] : raw) {
     if (static_cast<int>(samples.size()) < options_.min_points) continue;
     std::vector<double> z;
     z.reserve(samples.size());
     for (const Sample& s : samples) z.push_back(s.z);
-    const double z_med = Median(z);
+    const double z_med = median_depth.at(static_cast<int32_t>(id.value()));
     for (double& zi : z) zi = std::abs(zi - z_med);
     const double mad = Median(z);
     const double band = std::clamp(options_.depth_band_mad_factor * 1.4826 * mad, options_.min_depth_band_m,
@@ -423,7 +450,7 @@ std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& point
   view.cut_bottom = cut.bottom;
   if (cut.left != cut.right) view.cut_side_x = T_x_c.so3() * Vector3d(cut.right ? 1.0 : -1.0, 0.0, 0.0);
   CompleteWithPrior(box, prior->size, view, options_.seen_side_min_view_angle_deg * std::numbers::pi / 180.0,
-                    options_.seen_side_max_noise_ratio, seen_whole);
+                    PullFloor(cls), seen_whole);
   return box;
 }
 

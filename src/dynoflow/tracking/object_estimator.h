@@ -109,7 +109,8 @@ struct ObjectEstimatorOptions {
   PointCuboidOptions cuboid;
   bool complete_with_size_prior = true;  // extend sides shorter than the class prior away from the camera,
   // unless they were seen whole: the camera sees the face spanning the side at more than this angle from
-  // grazing, with the depth noise at the object below this share of the prior side.
+  // grazing, with the depth noise at the object at most this share of the prior's shorter ground side (the
+  // noise above which the points are pulled, box_noise_pull).
   double seen_side_min_view_angle_deg = 10.0;
   double seen_side_max_noise_ratio = 0.25;
   int cut_border_px = 2;  // an instance this close to an image border is cut by the image there

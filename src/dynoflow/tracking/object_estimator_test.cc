@@ -289,6 +289,33 @@ TEST(ObjectEstimatorTest, ParkedAndDrivingCarsGetTheirYaw) {
             1.0);
 }
 
+// A car whose lower half is hidden by a nearer object: it goes on behind the occluder, and its height is
+// grown to the class prior beyond the occluded edge. An instance that only touches it from behind hides
+// nothing.
+TEST(ObjectEstimatorTest, ObjectHiddenByANearerOneGrowsBehindIt) {
+  BoxScene scene;
+  scene.size_lwh = Vector3d(4.0, 1.6, 1.0);  // lower than the prior (1.53 m): only its visible part counts
+  const SE3d behind = Yaw(-M_PI / 2, Vector3d(0.0, 0.0, 10.0));
+  const ObjectFrameInput f = scene.Render(0, SE3d(), behind);
+  const auto height_with_lower_half_at = [&](float occluder_depth) {
+    ObjectFrameInput in = f;
+    in.instance_mask = f.instance_mask.clone();
+    in.depth = f.depth.clone();
+    const cv::Rect box = cv::boundingRect(in.instance_mask == kId);
+    const cv::Rect lower(box.x - 5, box.y + box.height / 2, box.width + 10, box.height - box.height / 2 + 5);
+    in.instance_mask(lower).setTo(kId + 1);
+    in.depth(lower).setTo(occluder_depth);
+    ObjectEstimator estimator(scene.camera, BoxOptions());
+    for (const ObjectEstimate& e : estimator.Process(in)) {
+      if (e.state.id == ObjectId(kId)) return e.state.size.z();
+    }
+    ADD_FAILURE() << "the car was not estimated";
+    return 0.0;
+  };
+  EXPECT_NEAR(height_with_lower_half_at(20.0f), 0.5, 0.05);  // the other instance lies behind
+  EXPECT_NEAR(height_with_lower_half_at(6.0f), 1.53, 0.05);   // in front: cut, grown to the prior
+}
+
 // A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
 // finds on the few points of a distant car) is predicted, not tracked; a person may turn that fast.
 TEST(ObjectEstimatorTest, ImplausibleTurnOfAVehicleIsRejected) {
