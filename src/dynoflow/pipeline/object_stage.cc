@@ -279,6 +279,13 @@ void ObjectStage::Report(const std::vector<tracking::ObjectEstimate>& objects, c
     }
     if (const auto it = tentative_.find(id); it != tentative_.end()) {
       for (TentativeFrame& f : it->second) {
+        // An object held still at confirmation was measured not moving in those frames: their poses were
+        // noise about the held one.
+        if (object.stationary) {
+          f.T_w_b = object.T_w_b;
+          f.state.v_w.setZero();
+          f.state.omega_w.setZero();
+        }
         f.state.T_w_o = f.T_w_b * object.T_b_o;
         f.state.size = object.state.size;
         AddRow(f.state, f.T_c_w, f.frame);

@@ -142,19 +142,20 @@ struct ObjectEstimatorOptions {
   int gate_reset_frames = 1;
   bool smooth_pose = false;  // output the filtered pose instead of the measured one
 
-  // Stationary objects (parked cars, people standing), and the heading: only an object whose motion was
-  // clear once (a ratio above moving_min_lr) takes its heading from its travel. A tracked frame's evidence of motion is the
-  // likelihood ratio of the measured motion against none: the sum over its inliers of the scene-flow chi2
-  // under "static" minus that under the motion, each capped at the inlier threshold. Under a static object
-  // it is ~chi2(6) for exact noise; SGBM noise is heavier (synthetic driving, parked cars: median 16,
-  // 90 % 70, 99 % 200; moving cars mostly 150-3500, a car braking to a halt 55-120). An object with
-  // stationary_frames ratios in a row at most stationary_max_lr is held: its pose stays where it is (the
-  // measured motion of a parked car at 30 m is noise of 0.1-0.7 m a frame) until moving_frames ratios in a
-  // row exceed moving_min_lr.
+  // Stationary objects (parked cars, people standing), and the heading. A tracked frame's evidence of
+  // motion is the likelihood ratio of the measured motion against none: the sum over its inliers of the
+  // scene-flow chi2 under "static" minus that under the motion, each capped at the inlier threshold. Under
+  // a static object it is ~chi2(6) for exact noise; SGBM noise is heavier (synthetic driving, parked cars:
+  // median 16, 90 % 70, 99 % 200; moving cars mostly 150-3500, a car braking to a halt 55-120). An object
+  // with stationary_frames ratios in a row at most stationary_max_lr is held: its pose stays where it is
+  // (the measured motion of a parked car at 30 m is noise of 0.1-0.7 m a frame) until moving_frames ratios
+  // in a row exceed moving_min_lr. With 2 (and confirm_frames 3) a parked car is held when it is confirmed,
+  // and its tentative frames are written at the held pose. Only an object whose motion was clear once (a
+  // ratio above moving_min_lr) takes its heading from its travel.
   bool hold_stationary = true;
   double stationary_max_lr = 40.0;
   double moving_min_lr = 100.0;
-  int stationary_frames = 3;
+  int stationary_frames = 2;
   int moving_frames = 2;
 
   Status Validate() const;

@@ -411,15 +411,17 @@ TEST(ObjectEstimatorTest, StaticObjectHasZeroVelocity) {
     EXPECT_LT(AngleDeg(*e.H_w), 0.01) << "frame " << k;
     EXPECT_LT(e.state.v_w.norm(), 0.02) << "frame " << k;
     EXPECT_LT(e.state.omega_w.norm(), 2e-3) << "frame " << k;
-    // Held still from the third tracked frame on: exactly no motion.
-    EXPECT_EQ(e.stationary, k >= 3) << "frame " << k;
+    // Held still from the second tracked frame on, the frame it is confirmed in (so that the object stage
+    // writes its tentative frames at the held pose): exactly no motion.
+    EXPECT_EQ(e.stationary, k >= 2) << "frame " << k;
+    EXPECT_EQ(e.confirmed, k >= 2) << "frame " << k;
     if (e.stationary) {
       EXPECT_EQ(e.H_w->matrix(), Eigen::Matrix4d::Identity()) << "frame " << k;
     }
   }
 }
 
-// A car that drives, stops for six frames and drives on is held still only while it stands: from its third
+// A car that drives, stops for six frames and drives on is held still only while it stands: from its second
 // still frame until the second frame it moves again (the first of those is still held), and its motion is
 // measured whenever it is not held.
 TEST(ObjectEstimatorTest, CarThatStopsIsHeldOnlyWhileItStands) {
@@ -438,7 +440,7 @@ TEST(ObjectEstimatorTest, CarThatStopsIsHeldOnlyWhileItStands) {
     if (k == 0) continue;
     ASSERT_EQ(e.observation, ObjectObservation::kTracked) << "frame " << k;
     ASSERT_TRUE(e.H_w.has_value());
-    const bool held = k >= 7 && k <= 11;
+    const bool held = k >= 6 && k <= 11;
     EXPECT_EQ(e.stationary, held) << "frame " << k;
     const double moved = e.H_w->translation().norm();
     if (held) {
