@@ -170,6 +170,9 @@ Status ObjectEstimatorOptions::Validate() const {
   if (!(min_heading_displacement_m > 0)) return Status::Error("min_heading_displacement_m must be > 0");
   if (confirm_frames < 1) return Status::Error("confirm_frames must be >= 1");
   if (!(max_centre_shift_m >= 0)) return Status::Error("max_centre_shift_m must be >= 0");
+  if (!(centre_shift_fraction >= 0 && centre_shift_fraction <= 1)) {
+    return Status::Error("centre_shift_fraction must be in [0, 1]");
+  }
   if (const Status s = filter.Validate(); !s.ok()) return Status::Error("filter: " + s.message());
   return Status::Ok();
 }
@@ -616,8 +619,9 @@ void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c, ImageCut cut) c
     if (track.orientation_fixed) {
       // Box refinements move the centre slowly, so that they do not read as object motion.
       const Vector3d shift = box.T_x_o.translation() - track.T_b_o.translation();
-      if (shift.norm() > options_.max_centre_shift_m) {
-        box.T_x_o.translation() = track.T_b_o.translation() + shift * (options_.max_centre_shift_m / shift.norm());
+      const double max_shift = std::max(options_.max_centre_shift_m, options_.centre_shift_fraction * shift.norm());
+      if (shift.norm() > max_shift) {
+        box.T_x_o.translation() = track.T_b_o.translation() + shift * (max_shift / shift.norm());
       }
     }
   }

@@ -15,12 +15,14 @@
 //      H_w = T_w_c(k) * T_cur_prev * T_w_c(k-1)^-1 and is chained onto a body frame b fixed to the object;
 //   3. re-finding: an object without correspondences (lost for a few frames, or no flow) is aligned to its
 //      accumulated points by trimmed point-to-point ICP from the motion filter's prediction;
-//   4. box: FitCuboidToPoints on the accumulated body-frame points (voxel means), with the ground normal
-//      (an option, else the camera's up axis at the object's first frame) and, once the object has moved
-//      far enough, the heading along its motion; sides that were never seen are completed with the class
-//      size prior (ClassSizePrior) on the side away from the camera. The box orientation is fixed when the
-//      object is confirmed; afterwards the box centre moves by at most max_centre_shift_m per frame so that
-//      box refinements do not look like motion;
+//   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means; those
+//      seen only through noisy depth pulled along their rays, box_noise_pull), with the ground normal (an
+//      option, else the camera's up axis at the object's first frame) and, once the object has clearly
+//      moved far enough, the heading along its motion; sides that were never seen whole are completed with
+//      the class size prior (ClassSizePrior) away from the camera, or beyond the image border or nearer
+//      instance that cuts them. The box orientation is fixed when the
+//      object is confirmed; afterwards the box centre moves towards its refit gradually (max_centre_shift_m,
+//      centre_shift_fraction) so that box refinements do not look like motion;
 //   5. ObjectMotionFilter on the body pose gives the velocities (and optionally the smoothed pose); a
 //      measurement far outside its prediction (motion_gate_chi2) is rejected.
 // An object whose measured motions are, several frames in a row, no better than none (the likelihood ratio
@@ -122,7 +124,12 @@ struct ObjectEstimatorOptions {
   double box_noise_pull = 3.0;
   double min_heading_displacement_m = 0.5;  // accumulated motion (m) before the heading follows it
   int confirm_frames = 3;              // frames measured before the box orientation is fixed
-  double max_centre_shift_m = 0.02;    // per frame, once confirmed
+  // Once confirmed, the box centre moves towards its refit by at most the larger of max_centre_shift_m and
+  // centre_shift_fraction of the way per frame: refinements do not read as motion, and a box fitted to a
+  // distant view still converges within tens of frames when the view sharpens (synthetic driving 150
+  // frames, 0.02 m alone against with 0.1: IDF1 0.47 against 0.59).
+  double max_centre_shift_m = 0.02;
+  double centre_shift_fraction = 0.1;
 
   // Velocities and smoothing.
   ObjectMotionFilterOptions filter;

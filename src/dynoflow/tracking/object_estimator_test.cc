@@ -124,6 +124,15 @@ TEST(ObjectEstimatorTest, OptionsValidate) {
   o = ObjectEstimatorOptions();
   o.up_w = Vector3d(0, -2, 0);
   EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.centre_shift_fraction = 1.5;
+  EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.moving_min_lr = o.stationary_max_lr - 1.0;
+  EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.box_noise_pull = -1.0;
+  EXPECT_FALSE(o.Validate().ok());
 }
 
 // A box moved by a known motion, seen by a moving camera: the estimated world motion is that motion, from
@@ -618,10 +627,10 @@ TEST(ObjectEstimatorSynthTest, DrivingNoisyStereoDepth) {
   const SequenceScores s = RunSequence(seq, SynthOptions(seq, 0.25), 0.25);
   Report("driving noisy depth", s);
   ASSERT_GE(s.centre.medians.num_objects, 9);
-  // Reached, not the targets (1.23 m, 0.121 m/frame, 0.161 deg/frame): stereo depth noise grows with z^2
-  // (0.25 px gives sigma_z = 0.26 m at 20 m, 4 m at 80 m) and several cars here are 50-120 m away; the
-  // nearer cars 29, 30 and 41 stay at 0.04-0.06 m/frame.
-  EXPECT_LE(*s.centre.medians.centre_ate_m, 1.35);
+  // Reached, not the targets (0.47 m, 0.051 m/frame, 0.050 deg/frame; 1.27 m before the noisy views were
+  // pulled along their rays): stereo depth noise grows with z^2 (0.25 px gives sigma_z = 0.26 m at 20 m,
+  // 4 m at 80 m) and several cars here are 50-120 m away.
+  EXPECT_LE(*s.centre.medians.centre_ate_m, 0.6);
   EXPECT_LE(*s.centre.medians.motion_trans_rmse_m, 0.15);
   EXPECT_LE(*s.centre.medians.motion_rot_mean_deg, 0.3);
   EXPECT_GE(MostlyMatched(s.centre), 6);
