@@ -294,8 +294,8 @@ class ObjectEstimator {
                                              const geometry::SE3d& T_b_c_init, int* num_inliers,
                                              double* rmse_m) const;
   static std::vector<Eigen::Vector3d> ModelPoints(const Track& track);  // voxel means, body frame
-  // The model points for the box: each moved along its ray towards the model's median by up to
-  // box_noise_pull sigmas (ObjectEstimatorOptions::box_noise_pull).
+  // The model points for the box: those whose sharpest view is noisier than PullFloor moved along their ray
+  // towards the model's median by box_noise_pull sigmas (ObjectEstimatorOptions::box_noise_pull).
   std::vector<Eigen::Vector3d> BoxPoints(const Track& track) const;
   // The depth noise up to which points are not pulled: that at which the class prior's shorter ground side
   // is still seen whole (seen_side_max_noise_ratio), at least a voxel.

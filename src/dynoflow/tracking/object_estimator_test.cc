@@ -103,6 +103,18 @@ struct BoxScene {
   }
 };
 
+// Adds Gaussian depth noise of `scale` times the model's sigma to the object's pixels of `f`.
+void AddDepthNoise(ObjectFrameInput& f, const perception::NoiseModel& noise, double scale, std::mt19937& rng) {
+  std::normal_distribution<double> unit;
+  for (int r = 0; r < f.depth.rows; ++r) {
+    for (int c = 0; c < f.depth.cols; ++c) {
+      if (f.instance_mask.at<int32_t>(r, c) != kId) continue;
+      float& z = f.depth.at<float>(r, c);
+      z = static_cast<float>(z + scale * noise.DepthSigma(z) * unit(rng));
+    }
+  }
+}
+
 ObjectEstimatorOptions BoxOptions() {
   ObjectEstimatorOptions o;
   o.up_w = Vector3d(0, -1, 0);
@@ -237,14 +249,7 @@ TEST(ObjectEstimatorTest, NoisyDepthDoesNotPullTheBoxTowardsTheCamera) {
   ObjectFrameInput f = scene.Render(0, SE3d(), behind);
   const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
   std::mt19937 rng(7);
-  std::normal_distribution<double> unit;
-  for (int r = 0; r < f.depth.rows; ++r) {
-    for (int c = 0; c < f.depth.cols; ++c) {
-      if (f.instance_mask.at<int32_t>(r, c) != kId) continue;
-      float& z = f.depth.at<float>(r, c);
-      z = static_cast<float>(z + stereo.DepthSigma(z) * unit(rng));
-    }
-  }
+  AddDepthNoise(f, stereo, 1.0, rng);
   const auto back_face_of = [&](double pull) {
     ObjectEstimatorOptions o = BoxOptions();
     o.noise = stereo;
@@ -265,7 +270,6 @@ TEST(ObjectEstimatorTest, ParkedAndDrivingCarsGetTheirYaw) {
   const BoxScene scene;
   const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
   std::mt19937 rng(3);
-  std::normal_distribution<double> unit;
   const auto yaw_error_deg = [&](const auto& pose, const auto& camera, double noise) {
     ObjectEstimatorOptions o = BoxOptions();
     o.noise = stereo;
@@ -275,13 +279,7 @@ TEST(ObjectEstimatorTest, ParkedAndDrivingCarsGetTheirYaw) {
       const SE3d T_w_c_prev = camera(k - 1), T_w_o_prev = pose(k - 1);
       ObjectFrameInput f = k == 0 ? scene.Render(0, camera(k), pose(k))
                                   : scene.Render(k * kDt, camera(k), pose(k), &T_w_c_prev, &T_w_o_prev);
-      for (int r = 0; r < f.depth.rows; ++r) {
-        for (int c = 0; c < f.depth.cols; ++c) {
-          if (f.instance_mask.at<int32_t>(r, c) != kId) continue;
-          float& z = f.depth.at<float>(r, c);
-          z = static_cast<float>(z + noise * stereo.DepthSigma(z) * unit(rng));
-        }
-      }
+      AddDepthNoise(f, stereo, noise, rng);
       const auto e = estimator.Process(f);
       if (e.size() != 1u) return 180.0;
       // The box x axis against the car's, modulo a half turn (a box has no front).
