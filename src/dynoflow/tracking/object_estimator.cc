@@ -772,7 +772,15 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
           track.filter.Initialize(track.T_w_b, frame.t_ns);
           track.gate_rejections = 0;
         } else {
-          track.filter.Update(track.T_w_b, frame.t_ns);
+          // The pose is as good as the depth of its inliers: sigma_z / sqrt(n) in translation, over the
+          // box's half length in rotation (RGB-D people at 3 m: a millimetre; SGBM cars at 30 m: 0.1 m).
+          const double distance = (frame.T_w_c.inverse() * track.T_w_b * track.T_b_o).translation().norm();
+          const double sigma_t = std::max(options_.noise.DepthSigma(distance), 1e-4) /
+                                 std::sqrt(static_cast<double>(std::max(num_inliers, 1)));
+          const double sigma_r = sigma_t / std::max(0.5 * track.size.head<2>().maxCoeff(), 0.1);
+          Vector6d sigma;
+          sigma << sigma_t, sigma_t, sigma_t, sigma_r, sigma_r, sigma_r;
+          track.filter.Update(track.T_w_b, frame.t_ns, Matrix6d(sigma.cwiseProduct(sigma).asDiagonal()));
         }
         UpdateBox(track, frame.T_w_c, samples.cut);
       } else {

@@ -458,6 +458,36 @@ TEST(ObjectEstimatorTest, CarThatStopsIsHeldOnlyWhileItStands) {
   }
 }
 
+// The output pose is the motion filter's, and a measured pose counts as much as its depth is good: a car
+// that stops dead, seen with Kinect-like noise at 8 m, stops in the output too; through stereo noise at
+// 20 m (sigma_z 1.2 m) the filter carries some of its speed (0.3 m a frame) into the first still frame.
+TEST(ObjectEstimatorTest, MeasuredPosesCountAsMuchAsTheirDepthIsGood) {
+  const BoxScene scene;
+  const SE3d T_w_c = SE3d();
+  const auto moved_at_stop = [&](double depth, const perception::NoiseModel& noise) {
+    // 0.3 m a frame across the view, still from frame 6 on.
+    const auto pose = [&](int k) { return Yaw(0.0, Vector3d(-2.0 + 0.3 * std::min(k, 5), 0.5, depth)); };
+    ObjectEstimatorOptions o = BoxOptions();
+    o.noise = noise;
+    ObjectEstimator estimator(scene.camera, o);
+    SE3d previous;
+    for (int k = 0; k <= 6; ++k) {
+      const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+      const auto e = estimator.Process(k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                              : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev));
+      if (e.size() != 1u) return -1.0;
+      if (k == 6) return (e[0].state.T_w_o.translation() - previous.translation()).norm();
+      previous = e[0].state.T_w_o;
+    }
+    return -1.0;
+  };
+  const double near = moved_at_stop(8.0, ObjectEstimatorOptions().noise);
+  const double far = moved_at_stop(20.0, perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54));
+  EXPECT_GE(near, 0.0);
+  EXPECT_LT(near, 0.01);
+  EXPECT_GT(far, 0.015);  // 3 mm against 23 mm when written
+}
+
 // A moving box hidden for three frames is predicted, then re-found by its id and aligned to its model.
 TEST(ObjectEstimatorTest, LostObjectIsPredictedAndRefound) {
   const BoxScene scene;
