@@ -307,7 +307,8 @@ std::map<ObjectId, std::vector<PointCorrespondence>> ObjectEstimator::Correspond
 }
 
 std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorrespondence>& points,
-                                                    std::vector<int>* inliers, double* rmse_m) {
+                                                    std::vector<int>* inliers, std::vector<double>* inlier_chi2,
+                                                    double* rmse_m) {
   const int n = static_cast<int>(points.size());
   if (n < options_.min_inliers) return std::nullopt;
   const double threshold = perception::ChiSquareQuantile(options_.inlier_probability, 3);
@@ -316,10 +317,16 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
     p_prev[i] = camera_.Unproject(points[i].uv_prev, points[i].depth_prev);
     p_cur[i] = camera_.Unproject(points[i].uv_cur, points[i].depth_cur);
   }
+  std::vector<double> chi2_of_inliers;  // of the last inliers_of
   auto inliers_of = [&](const SE3d& T) {
     std::vector<int> in;
+    chi2_of_inliers.clear();
     for (int i = 0; i < n; ++i) {
-      if (perception::SceneFlowResidual(points[i], camera_, T, options_.noise).chi2 <= threshold) in.push_back(i);
+      const double chi2 = perception::SceneFlowResidual(points[i], camera_, T, options_.noise).chi2;
+      if (chi2 <= threshold) {
+        in.push_back(i);
+        chi2_of_inliers.push_back(chi2);
+      }
     }
     return in;
   };
@@ -375,18 +382,19 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
   for (int i : best) sq += (p_cur[i] - T_best * p_prev[i]).squaredNorm();
   *rmse_m = std::sqrt(sq / static_cast<double>(best.size()));
   *inliers = std::move(best);
+  *inlier_chi2 = std::move(chi2_of_inliers);  // the refinement loop ends on inliers_of(T_best)
   return T_best;
 }
 
 double ObjectEstimator::MotionLikelihoodRatio(const std::vector<PointCorrespondence>& points,
-                                              const std::vector<int>& inliers, const SE3d& T_cur_prev,
+                                              const std::vector<int>& inliers, const std::vector<double>& inlier_chi2,
                                               const SE3d& T_static) const {
+  // Inliers lie within the cap under the motion already.
   const double cap = perception::ChiSquareQuantile(options_.inlier_probability, 3);
   double ratio = 0.0;
-  for (int i : inliers) {
-    const double still = perception::SceneFlowResidual(points[i], camera_, T_static, options_.noise).chi2;
-    const double moved = perception::SceneFlowResidual(points[i], camera_, T_cur_prev, options_.noise).chi2;
-    ratio += std::min(still, cap) - std::min(moved, cap);
+  for (size_t k = 0; k < inliers.size(); ++k) {
+    const double still = perception::SceneFlowResidual(points[inliers[k]], camera_, T_static, options_.noise).chi2;
+    ratio += std::min(still, cap) - inlier_chi2[k];
   }
   return ratio;
 }
@@ -722,10 +730,11 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
       std::optional<SE3d> T_w_b_new;
       if (track.lost_frames == 0) {
         std::vector<int> inliers;
-        if (const auto T_cur_prev = EstimateMotion(corr, &inliers, &rmse)) {
+        std::vector<double> inlier_chi2;
+        if (const auto T_cur_prev = EstimateMotion(corr, &inliers, &inlier_chi2, &rmse)) {
           num_inliers = static_cast<int>(inliers.size());
           const SE3d T_static = frame.T_w_c.inverse() * prev_T_w_c_;
-          if (HoldStationary(track, MotionLikelihoodRatio(corr, inliers, *T_cur_prev, T_static))) {
+          if (HoldStationary(track, MotionLikelihoodRatio(corr, inliers, inlier_chi2, T_static))) {
             H_w = SE3d();
           } else {
             H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();

@@ -270,13 +270,15 @@ class ObjectEstimator {
   // 3D-3D correspondences previous -> current frame per object id (both ends on the id and in its band).
   std::map<ObjectId, std::vector<perception::PointCorrespondence>> Correspondences(
       const ObjectFrameInput& frame, const std::map<ObjectId, ObjectSamples>& cur) const;
-  // Camera-frame motion p_cur = T * p_prev by RANSAC + refinement; nullopt with too few inliers.
+  // Camera-frame motion p_cur = T * p_prev by RANSAC + refinement; nullopt with too few inliers. With the
+  // inliers, their scene-flow chi2 under T.
   std::optional<geometry::SE3d> EstimateMotion(const std::vector<perception::PointCorrespondence>& points,
-                                               std::vector<int>* inliers, double* rmse_m);
-  // The evidence that the points moved by T_cur_prev rather than not at all (the camera's motion T_static):
-  // the likelihood ratio of ObjectEstimatorOptions::hold_stationary over the inliers.
+                                               std::vector<int>* inliers, std::vector<double>* inlier_chi2,
+                                               double* rmse_m);
+  // The evidence that the inliers moved as measured (their chi2 under the motion) rather than not at all
+  // (the camera's motion T_static): the likelihood ratio of ObjectEstimatorOptions::hold_stationary.
   double MotionLikelihoodRatio(const std::vector<perception::PointCorrespondence>& points,
-                               const std::vector<int>& inliers, const geometry::SE3d& T_cur_prev,
+                               const std::vector<int>& inliers, const std::vector<double>& inlier_chi2,
                                const geometry::SE3d& T_static) const;
   // Whether the track is held still this frame, given the frame's likelihood ratio (updates the votes).
   bool HoldStationary(Track& track, double likelihood_ratio) const;
