@@ -48,4 +48,34 @@ bool IsKeyframe(const KeyframeCues& cues, const KeyframeOptions& options) {
          cues.tracked_fraction < options.min_tracked_fraction;
 }
 
+Status FrameGraphOptions::Validate() const {
+  if (candidate_keyframes < 1) return Status::Error("frame_graph candidate_keyframes must be >= 1");
+  if (min_shared_landmarks < 3) return Status::Error("frame_graph min_shared_landmarks must be >= 3");
+  return Status::Ok();
+}
+
+std::optional<size_t> LargestFlowLink(const TrackObservations& newest,
+                                      const std::vector<const TrackObservations*>& candidates,
+                                      const std::function<bool(int64_t)>& is_landmark, int min_shared) {
+  std::optional<size_t> best;
+  double best_flow = -1.0;
+  for (size_t c = 0; c < candidates.size(); ++c) {
+    double sum = 0.0;
+    int shared = 0;
+    for (const auto& [track, obs] : *candidates[c]) {
+      const auto it = newest.find(track);
+      if (it == newest.end() || !is_landmark(track)) continue;
+      sum += (it->second.uv - obs.uv).norm();
+      ++shared;
+    }
+    if (shared < min_shared) continue;
+    const double flow = sum / shared;
+    if (flow > best_flow) {
+      best_flow = flow;
+      best = c;
+    }
+  }
+  return best;
+}
+
 }  // namespace dynoflow::odometry

@@ -56,5 +56,52 @@ TEST(KeyframeSelectionTest, OptionsValidate) {
   EXPECT_FALSE(options.Validate().ok());
 }
 
+// Observations of tracks 0 .. n-1, each shifted by `shift` px from the track's home position.
+TrackObservations Shifted(int n, double shift, int64_t first_track = 0) {
+  TrackObservations tracks;
+  for (int i = 0; i < n; ++i) {
+    optimization::Observation obs;
+    obs.uv = Eigen::Vector2d(10.0 * i + shift, 5.0 * i);
+    tracks[first_track + i] = obs;
+  }
+  return tracks;
+}
+
+TEST(FrameGraphTest, LinksTheCandidateWithTheLargestInducedFlow) {
+  const TrackObservations newest = Shifted(30, 0.0);
+  const TrackObservations near = Shifted(30, 5.0);
+  const TrackObservations far = Shifted(30, 40.0);
+  const TrackObservations middle = Shifted(30, 20.0);
+  const auto all = [](int64_t) { return true; };
+  EXPECT_EQ(LargestFlowLink(newest, {&near, &far, &middle}, all, 20), std::optional<size_t>(1));
+  // Equal flow: the earlier candidate.
+  EXPECT_EQ(LargestFlowLink(newest, {&middle, &middle}, all, 20), std::optional<size_t>(0));
+}
+
+TEST(FrameGraphTest, CandidateMustShareEnoughLandmarks) {
+  const TrackObservations newest = Shifted(30, 0.0);
+  // The largest flow, but only 15 tracks in common (tracks 15 .. 44 against 0 .. 29).
+  const TrackObservations far_but_few = Shifted(30, 60.0, 15);
+  const TrackObservations near = Shifted(30, 5.0);
+  const auto all = [](int64_t) { return true; };
+  EXPECT_EQ(LargestFlowLink(newest, {&far_but_few, &near}, all, 20), std::optional<size_t>(1));
+  EXPECT_EQ(LargestFlowLink(newest, {&far_but_few}, all, 20), std::nullopt);
+  // Only tracks with landmarks count: with every other track's landmark gone, 15 remain.
+  const auto even = [](int64_t track) { return track % 2 == 0; };
+  EXPECT_EQ(LargestFlowLink(newest, {&near}, even, 20), std::nullopt);
+  EXPECT_EQ(LargestFlowLink(newest, {&near}, even, 15), std::optional<size_t>(0));
+  EXPECT_EQ(LargestFlowLink(newest, {}, all, 3), std::nullopt);
+}
+
+TEST(FrameGraphTest, OptionsValidate) {
+  FrameGraphOptions options;
+  EXPECT_TRUE(options.Validate().ok());
+  options.candidate_keyframes = 0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = FrameGraphOptions();
+  options.min_shared_landmarks = 2;
+  EXPECT_FALSE(options.Validate().ok());
+}
+
 }  // namespace
 }  // namespace dynoflow::odometry

@@ -99,6 +99,12 @@ void VisitOdometry(V& v, OdometryOptions& o) {
     kf.Field("max_interval", o.keyframe.max_interval);
   }
   v.Field("window_size", o.window_size);
+  {
+    auto graph = v.Section("frame_graph");
+    graph.Field("largest_flow_link", o.frame_graph.largest_flow_link);
+    graph.Field("candidate_keyframes", o.frame_graph.candidate_keyframes);
+    graph.Field("min_shared_landmarks", o.frame_graph.min_shared_landmarks);
+  }
   VisitBundle(v.Section("window_ba"), o.window_ba);
   {
     auto offset = v.Section("stereo_cx_offset");
@@ -213,6 +219,7 @@ Status OdometryOptions::Validate() const {
   if (Status s = prefixed("motion_ba: ", motion_ba.Validate()); !s.ok()) return s;
   if (Status s = keyframe.Validate(); !s.ok()) return s;
   if (window_size < 2) return Status::Error("window_size must be >= 2 keyframes");
+  if (Status s = frame_graph.Validate(); !s.ok()) return s;
   if (Status s = prefixed("window_ba: ", window_ba.Validate()); !s.ok()) return s;
   if (Status s = prefixed("stereo_cx_offset: ", stereo_cx_offset.Validate()); !s.ok()) return s;
   if (Status s = landmarks.Validate(); !s.ok()) return s;

@@ -71,6 +71,7 @@ struct OdometryOptions {
   optimization::BundleOptions motion_ba;
   KeyframeOptions keyframe;
   int window_size = 7;  // keyframes in the sliding-window BA
+  FrameGraphOptions frame_graph;
   optimization::BundleOptions window_ba;
   StereoCxOffsetCalibrationOptions stereo_cx_offset;
   LandmarkOptions landmarks;

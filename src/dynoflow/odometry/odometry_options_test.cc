@@ -51,6 +51,7 @@ TEST(OdometryOptionsTest, YamlOverridesOnlyTheKeysGiven) {
                   "  motion_ba:\n    loss: cauchy\n    loss_scale_px: 2.0\n"
                   "  keyframe:\n    max_interval: 4\n"
                   "  window_size: 5\n"
+                  "  frame_graph:\n    largest_flow_link: true\n    min_shared_landmarks: 30\n"
                   "  landmarks:\n    max_depth_m: 50\n");
   const OdometryOptions options = LoadOdometryOptions(file);
   const OdometryOptions defaults;
@@ -67,6 +68,9 @@ TEST(OdometryOptionsTest, YamlOverridesOnlyTheKeysGiven) {
   EXPECT_EQ(options.motion_ba.max_iterations, defaults.motion_ba.max_iterations);
   EXPECT_EQ(options.keyframe.max_interval, 4);
   EXPECT_EQ(options.window_size, 5);
+  EXPECT_TRUE(options.frame_graph.largest_flow_link);
+  EXPECT_EQ(options.frame_graph.min_shared_landmarks, 30);
+  EXPECT_EQ(options.frame_graph.candidate_keyframes, defaults.frame_graph.candidate_keyframes);
   EXPECT_DOUBLE_EQ(options.landmarks.max_depth_m, 50.0);
 }
 

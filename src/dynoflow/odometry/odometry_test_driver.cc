@@ -23,6 +23,7 @@ DriverRun RunAndEvaluate(VisualOdometry& odometry, const io::SequenceInfo& info,
     ++run.frames;
     run.valid_frames += result.valid ? 1 : 0;
     run.keyframes += result.keyframe ? 1 : 0;
+    run.linked_keyframes += result.window_link ? 1 : 0;
     run.stereo_cx_offsets_px.push_back(result.stereo_cx_offset_px);
     if (!frame.T_w_c_gt) {
       ADD_FAILURE() << "frame " << i << " has no ground truth";

@@ -31,6 +31,7 @@ struct DriverRun {
   int frames = 0;
   int valid_frames = 0;
   int keyframes = 0;
+  int linked_keyframes = 0;     // keyframes with a frame-graph link (OdometryResult::window_link)
   double path_length_m = 0.0;   // of the ground truth
   eval::TrajectoryMetrics metrics;
   TimingStats timings;

@@ -13,6 +13,7 @@
 #include "dynoflow/common/check.h"
 #include "dynoflow/common/error.h"
 #include "dynoflow/flow/flow_registry.h"
+#include "dynoflow/flow/patch_alignment.h"
 #include "dynoflow/geometry/triangulation.h"
 #include "dynoflow/optimization/bundle_adjustment.h"
 
@@ -166,12 +167,12 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
   std::vector<int64_t> estimate_inlier_tracks;
   bool first_frame = false;
   if (mode_ == OdometryMode::kMono && !initialized_) {
-    TryInitializeMono(frame, measurements, result, timings);
+    TryInitializeMono(frame, left, measurements, result, timings);
   } else if (!initialized_) {
     first_frame = true;
     // The first frame defines the world.
     CreateMetricLandmarks(measurements, SE3d());
-    window_.push_back(MakeKeyframe(frame.id, SE3d(), measurements));
+    window_.push_back(MakeKeyframe(frame.id, SE3d(), measurements, left));
     UpdateKeyframeCache();
     initialized_ = true;
     result.valid = true;
@@ -195,7 +196,7 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
       }
       // An invalid frame still becomes a keyframe when tracking is lost, so that new landmarks let the
       // next frames recover; it reports its constant-velocity pose whatever the window BA makes of it.
-      AddKeyframeAndOptimize(MakeKeyframe(frame.id, estimate.T_w_c, measurements), result, timings);
+      AddKeyframeAndOptimize(MakeKeyframe(frame.id, estimate.T_w_c, measurements, left), result, timings);
       if (result.valid) result.T_w_c = window_.back().T_w_c;
       result.keyframe = true;
       PruneLandmarks(measurements);
@@ -378,12 +379,13 @@ void VisualOdometry::CreateMonoLandmarks(const Keyframe& keyframe) {
   }
 }
 
-void VisualOdometry::TryInitializeMono(const io::FrameInput& frame, const std::vector<Measurement>& measurements,
+void VisualOdometry::TryInitializeMono(const io::FrameInput& frame, const cv::Mat& left,
+                                       const std::vector<Measurement>& measurements,
                                        OdometryResult& result, TimingStats& timings) {
   result.T_w_c = SE3d();
   if (!mono_reference_) {
     // The reference frame is the world: its pose is known by definition.
-    mono_reference_ = MakeKeyframe(frame.id, SE3d(), measurements);
+    mono_reference_ = MakeKeyframe(frame.id, SE3d(), measurements, left);
     frames_since_keyframe_ = 0;
     result.valid = true;
     return;
@@ -402,7 +404,7 @@ void VisualOdometry::TryInitializeMono(const io::FrameInput& frame, const std::v
   }
   if (static_cast<int>(tracks.size()) < options_.mono_init.min_points) {
     // Too little of the reference is left: start again from this frame (the world moves with it).
-    mono_reference_ = MakeKeyframe(frame.id, SE3d(), measurements);
+    mono_reference_ = MakeKeyframe(frame.id, SE3d(), measurements, left);
     frames_since_keyframe_ = 0;
     return;
   }
@@ -419,7 +421,7 @@ void VisualOdometry::TryInitializeMono(const io::FrameInput& frame, const std::v
     if (init.p_ref[i]) landmarks_[tracks[i]] = Landmark{LandmarkId(next_landmark_id_++), *init.p_ref[i]};
   }
   window_.push_back(*mono_reference_);
-  window_.push_back(MakeKeyframe(frame.id, init.T_ref_cur, measurements));
+  window_.push_back(MakeKeyframe(frame.id, init.T_ref_cur, measurements, left));
   mono_reference_.reset();
   RunWindowBA(result, timings);
   UpdateKeyframeCache();
@@ -436,12 +438,32 @@ void VisualOdometry::TryInitializeMono(const io::FrameInput& frame, const std::v
 }
 
 VisualOdometry::Keyframe VisualOdometry::MakeKeyframe(FrameId id, const SE3d& T_w_c,
-                                                      const std::vector<Measurement>& measurements) const {
+                                                      const std::vector<Measurement>& measurements,
+                                                      const cv::Mat& left) const {
   Keyframe keyframe;
   keyframe.id = id;
   keyframe.T_w_c = T_w_c;
   for (const Measurement& m : measurements) keyframe.tracks[m.track] = m.obs;
+  if (options_.frame_graph.largest_flow_link) keyframe.left = left.clone();
   return keyframe;
+}
+
+TrackObservations VisualOdometry::LinkObservations(const Keyframe& newest, const Keyframe& link) const {
+  TrackObservations out;
+  const flow::PatchAlignmentOptions align;
+  for (const auto& [track, obs] : link.tracks) {
+    const auto it = newest.tracks.find(track);
+    if (it == newest.tracks.end() || !landmarks_.contains(track)) continue;
+    const std::optional<flow::LssdPatch> patch =
+        flow::LssdPatch::Create(newest.left, it->second.uv.cast<float>(), options_.tracker.patch_radius);
+    if (!patch) continue;
+    const flow::PatchAlignmentResult aligned = patch->Align(link.left, flow::PatchPose{obs.uv.cast<float>(), 0.0f}, align);
+    if (!aligned.converged) continue;
+    optimization::Observation refined;
+    refined.uv = aligned.pose.centre.cast<double>();
+    out[track] = refined;
+  }
+  return out;
 }
 
 bool VisualOdometry::DecideKeyframe(const std::vector<Measurement>& measurements, const PoseEstimate& estimate) const {
@@ -458,7 +480,13 @@ bool VisualOdometry::DecideKeyframe(const std::vector<Measurement>& measurements
 
 void VisualOdometry::AddKeyframeAndOptimize(Keyframe keyframe, OdometryResult& result, TimingStats& timings) {
   window_.push_back(std::move(keyframe));
-  while (static_cast<int>(window_.size()) > options_.window_size) window_.pop_front();
+  while (static_cast<int>(window_.size()) > options_.window_size) {
+    if (options_.frame_graph.largest_flow_link) link_candidates_.push_back(std::move(window_.front()));
+    window_.pop_front();
+  }
+  while (static_cast<int>(link_candidates_.size()) > options_.frame_graph.candidate_keyframes) {
+    link_candidates_.pop_front();
+  }
   if (mode_ == OdometryMode::kMono) {
     ScopedTimer timer(timings, "keyframe");
     CreateMonoLandmarks(window_.back());
@@ -474,11 +502,32 @@ void VisualOdometry::RunWindowBA(OdometryResult& result, TimingStats& timings) {
   // Stereo and RGB-D fix the gauge with the oldest pose; monocular also needs the scale, so it fixes the
   // two oldest once the window has a third keyframe.
   const size_t num_fixed = mode_ == OdometryMode::kMono && window_.size() >= 3 ? 2 : 1;
+  // The window's keyframes, then the frame graph's link when there is one: the earlier keyframe with its
+  // observations measured directly against the newest keyframe (its pose is refined with the window's).
+  std::vector<Keyframe*> keyframes;
+  for (Keyframe& k : window_) keyframes.push_back(&k);
+  Keyframe link_keyframe;
+  Keyframe* linked = nullptr;
+  if (!link_candidates_.empty()) {
+    std::vector<const TrackObservations*> candidates;
+    for (const Keyframe& k : link_candidates_) candidates.push_back(&k.tracks);
+    const std::optional<size_t> link =
+        LargestFlowLink(window_.back().tracks, candidates, [&](int64_t track) { return landmarks_.count(track) > 0; },
+                        options_.frame_graph.min_shared_landmarks);
+    if (link) {
+      linked = &link_candidates_[*link];
+      link_keyframe.id = linked->id;
+      link_keyframe.T_w_c = linked->T_w_c;
+      link_keyframe.tracks = LinkObservations(window_.back(), *linked);
+      keyframes.push_back(&link_keyframe);
+      result.window_link = linked->id;
+    }
+  }
   optimization::WindowProblem problem;
   std::unordered_map<int64_t, int> views;
-  for (size_t k = 0; k < window_.size(); ++k) {
-    problem.frames.push_back({window_[k].id, window_[k].T_w_c, k < num_fixed});
-    for (const auto& [track, obs] : window_[k].tracks) {
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    problem.frames.push_back({keyframes[k]->id, keyframes[k]->T_w_c, k < num_fixed});
+    for (const auto& [track, obs] : keyframes[k]->tracks) {
       if (landmarks_.count(track)) ++views[track];
     }
   }
@@ -491,11 +540,12 @@ void VisualOdometry::RunWindowBA(OdometryResult& result, TimingStats& timings) {
     landmark_tracks.push_back(track);
   }
   std::vector<std::pair<size_t, int64_t>> observation_keys;  // (keyframe index, track)
-  for (size_t k = 0; k < window_.size(); ++k) {
-    for (const auto& [track, obs] : window_[k].tracks) {
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    for (const auto& [track, obs] : keyframes[k]->tracks) {
       const auto it = landmarks_.find(track);
       if (it == landmarks_.end() || views.at(track) < 2) continue;
-      problem.observations.push_back({window_[k].id, it->second.id, obs});
+      optimization::Observation o2 = obs;
+      problem.observations.push_back({keyframes[k]->id, it->second.id, o2});
       observation_keys.emplace_back(k, track);
     }
   }
@@ -518,10 +568,11 @@ void VisualOdometry::RunWindowBA(OdometryResult& result, TimingStats& timings) {
     stereo_cx_offset_information_ = prior_information + ba.report.stereo_cx_offset_information;
   }
   for (size_t k = 0; k < window_.size(); ++k) window_[k].T_w_c = ba.frames[k].T_w_c;
+  if (result.window_link) linked->T_w_c = ba.frames.back().T_w_c;
   for (size_t i = 0; i < landmark_tracks.size(); ++i) landmarks_.at(landmark_tracks[i]).p_w = ba.landmarks[i].p_w;
   // An outlier observation leaves its keyframe (it would only be rejected again); the landmark stays.
   for (size_t i = 0; i < observation_keys.size(); ++i) {
-    if (!ba.report.inliers[i]) window_[observation_keys[i].first].tracks.erase(observation_keys[i].second);
+    if (!ba.report.inliers[i]) keyframes[observation_keys[i].first]->tracks.erase(observation_keys[i].second);
   }
 }
 

@@ -65,6 +65,9 @@ struct OdometryResult {
   // Keyframes: observations in the window BA and those kept as inliers (0 when it did not run).
   int window_observations = 0;
   int window_inliers = 0;
+  // Keyframes: the earlier keyframe outside the window that the frame graph linked this one to (in its
+  // window BA); none when no candidate shared enough landmarks or the link is off.
+  std::optional<FrameId> window_link;
   int num_landmarks = 0;        // kept by the odometry after this frame
   // The current estimate of the rectified stereo rig's right-cx (disparity) offset in pixels, after this
   // frame's window BA (optimization::StereoCxOffsetOptions); 0 when it is not estimated.
@@ -129,7 +132,8 @@ class VisualOdometry {
     FrameId id;
     geometry::SE3d T_w_c;
     // Every track of the frame by track id (those with a landmark are its observations).
-    std::unordered_map<int64_t, optimization::Observation> tracks;
+    TrackObservations tracks;
+    cv::Mat left;  // grey left image, kept for the frame graph's link (empty when the link is off)
   };
   struct PoseEstimate {
     geometry::SE3d T_w_c;
@@ -149,9 +153,15 @@ class VisualOdometry {
   void CreateMonoLandmarks(const Keyframe& keyframe);
   // Monocular, before the initialisation: keeps a reference frame and initialises from two views once the
   // parallax suffices.
-  void TryInitializeMono(const io::FrameInput& frame, const std::vector<Measurement>& measurements,
+  void TryInitializeMono(const io::FrameInput& frame, const cv::Mat& left, const std::vector<Measurement>& measurements,
                          OdometryResult& result, TimingStats& timings);
-  Keyframe MakeKeyframe(FrameId id, const geometry::SE3d& T_w_c, const std::vector<Measurement>& measurements) const;
+  Keyframe MakeKeyframe(FrameId id, const geometry::SE3d& T_w_c, const std::vector<Measurement>& measurements,
+                        const cv::Mat& left) const;
+  // The link keyframe's observations of the landmarks the newest keyframe sees, measured directly between
+  // the two images: each point's patch in the newest keyframe aligned into the link's image from where its
+  // track was there (the chained track drifts over many frames); points whose patch does not align are
+  // left out. Monocular observations (the link's stereo matches belong to the unrefined positions).
+  TrackObservations LinkObservations(const Keyframe& newest, const Keyframe& link) const;
   bool DecideKeyframe(const std::vector<Measurement>& measurements, const PoseEstimate& estimate) const;
   // Adds the keyframe, slides the window and runs the window BA, whose counts go into `result`.
   void AddKeyframeAndOptimize(Keyframe keyframe, OdometryResult& result, TimingStats& timings);
@@ -185,6 +195,7 @@ class VisualOdometry {
   std::unordered_map<int64_t, Landmark> landmarks_;  // by track id
   int64_t next_landmark_id_ = 0;
   std::deque<Keyframe> window_;
+  std::deque<Keyframe> link_candidates_;  // keyframes that left the window, newest last
   std::unordered_map<int64_t, Eigen::Vector2d> keyframe_uv_;
   std::vector<int64_t> keyframe_landmark_tracks_;
   std::optional<Keyframe> mono_reference_;  // monocular, before the initialisation

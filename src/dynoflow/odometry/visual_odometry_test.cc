@@ -68,6 +68,24 @@ TEST(VisualOdometryTest, DynamicMaskKeepsMoversOutOfThePose) {
 // A synthetic rig whose right camera's principal point is really 1 px right of the calibration the
 // odometry is given: the online calibration finds the offset and keeps the trajectory at the accuracy of
 // the exact rig, which trusting the calibration does not (measured: 1.003 px, ATE 0.067 m vs 0.324 m).
+// The frame graph's long link: once keyframes have left the window, each new keyframe is linked to the
+// earlier one it shares the most flow with, and the windows keep the accuracy of the plain sliding window.
+TEST(VisualOdometryTest, FrameGraphLinksKeyframesBeyondTheWindow) {
+  const synth::SceneGenerator generator = MakeGenerator("driving_static", 40);
+  OdometryOptions options;
+  options.frame_graph.largest_flow_link = true;
+  const test::DriverRun linked = RunSynthetic(generator, options);
+  const test::DriverRun plain = RunSynthetic(generator, OdometryOptions());
+  EXPECT_EQ(plain.linked_keyframes, 0);
+  // The first window_size keyframes have nothing outside the window to link to.
+  EXPECT_GT(linked.linked_keyframes, 0);
+  EXPECT_LE(linked.linked_keyframes, linked.keyframes - options.window_size);
+  EXPECT_EQ(linked.valid_frames, linked.frames);
+  EXPECT_LT(linked.metrics.ate_rmse_m, 0.003 * linked.path_length_m) << linked.TimingSummary();
+  EXPECT_LT(linked.metrics.ate_rmse_m, 1.5 * plain.metrics.ate_rmse_m)
+      << "linked " << linked.metrics.ate_rmse_m << " m, plain " << plain.metrics.ate_rmse_m << " m";
+}
+
 TEST(VisualOdometryTest, StereoCalibratesADisparityOffsetOnline) {
   const synth::SceneGenerator generator = MakeGenerator("driving_static", 40);
   io::SequenceInfo miscalibrated = generator.Info();
