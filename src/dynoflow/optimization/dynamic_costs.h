@@ -10,6 +10,7 @@
 // Every residual is whitened: predicted minus measured, divided by the measurement's sigma (pixels for image
 // measurements, metres for depth, rad / m for motion priors), so a residual of 1 is one standard deviation.
 
+#include <array>
 #include <utility>
 
 #include <ceres/autodiff_cost_function.h>
@@ -238,24 +239,32 @@ struct CuboidSize {
 };
 
 // 2D detection box against the projected 3D cuboid: blocks (T_w_c, T_w_o); constants the cuboid size, the
-// intrinsics and the measured box (x1, y1, x2, y2) in undistorted pixels (x1 < x2, y1 < y2). The 8 corners
-// (+-length/2, +-height/2, +-width/2) in the object frame are projected into camera c; the residual is their
+// intrinsics and the measured box (x1, y1, x2, y2) in undistorted pixels (x1 < x2, y1 < y2), and the cuboid's
+// pose T_o_box in the object frame (identity: centred on it, along its axes; else e.g. a box that sits in a
+// body frame fixed to the object). The 8 corners (+-length/2, +-height/2, +-width/2) of the cuboid, moved by
+// T_o_box into the object frame, are projected into camera c; the residual is their
 // bounding box (u_min, v_min, u_max, v_max) minus the measured one, / sigma_px (4 residuals). Evaluation fails
 // when a corner is behind the camera. The residual is piecewise smooth: which corner is extreme changes
 // with the pose.
 struct CuboidBoxError {
   static constexpr int kResiduals = 4;
-  CuboidBoxError(const CuboidSize& size, const Intrinsics& K, const Eigen::Vector4d& box, double sigma_px)
-      : half_(size.length / 2.0, size.height / 2.0, size.width / 2.0), K_(K), box_(box), sigma_px_(sigma_px) {
+  CuboidBoxError(const CuboidSize& size, const Intrinsics& K, const Eigen::Vector4d& box, double sigma_px,
+                 const geometry::SE3d& T_o_box = geometry::SE3d())
+      : K_(K), box_(box), sigma_px_(sigma_px) {
     DYNOFLOW_CHECK_GT(sigma_px_, 0.0);
+    const Eigen::Vector3d half(size.length / 2.0, size.height / 2.0, size.width / 2.0);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d c((corner & 1) ? half.x() : -half.x(), (corner & 2) ? half.y() : -half.y(),
+                              (corner & 4) ? half.z() : -half.z());
+      corners_o_[corner] = T_o_box * c;
+    }
   }
 
   template <typename T>
   bool operator()(const T* pose_w_c, const T* pose_w_o, T* residual) const {
     T extremes[4] = {T(0), T(0), T(0), T(0)};  // u_min, v_min, u_max, v_max
     for (int corner = 0; corner < 8; ++corner) {
-      const T p_o[3] = {T((corner & 1) ? half_.x() : -half_.x()), T((corner & 2) ? half_.y() : -half_.y()),
-                        T((corner & 4) ? half_.z() : -half_.z())};
+      const T p_o[3] = {T(corners_o_[corner].x()), T(corners_o_[corner].y()), T(corners_o_[corner].z())};
       // The projection itself: the reprojection residual against (0, 0).
       T uv[2];
       if (!internal::ProjectResidual(K_, internal::ObjectToCamera(pose_w_c, pose_w_o, p_o), 0.0, 0.0, uv)) {
@@ -272,13 +281,14 @@ struct CuboidBoxError {
   }
 
   static ceres::CostFunction* Create(const CuboidSize& size, const Intrinsics& K, const Eigen::Vector4d& box,
-                                     double sigma_px) {
+                                     double sigma_px, const geometry::SE3d& T_o_box = geometry::SE3d()) {
     return new ceres::AutoDiffCostFunction<CuboidBoxError, kResiduals, geometry::kSE3ParamSize,
-                                           geometry::kSE3ParamSize>(new CuboidBoxError(size, K, box, sigma_px));
+                                           geometry::kSE3ParamSize>(
+        new CuboidBoxError(size, K, box, sigma_px, T_o_box));
   }
 
  private:
-  Eigen::Vector3d half_;  // half extents along x, y, z
+  std::array<Eigen::Vector3d, 8> corners_o_;  // the cuboid's corners in the object frame
   Intrinsics K_;
   Eigen::Vector4d box_;
   double sigma_px_;

@@ -221,7 +221,33 @@ TEST(DynamicCostsTest, CuboidBoxJacobiansMatchNumeric) {
     // Ridders' default first step (1 % of each parameter, ~10 cm here) moves the extreme corners.
     EXPECT_TRUE(JacobiansMatch(*cost, {s.pose_w_c.data(), s.pose_w_o.data()}, {Se3(), Se3()}, 1e-5))
         << "trial " << trial;
+    // A cuboid off the object frame's origin (a box in a body frame fixed to the object).
+    const SE3d T_o_box(geometry::SO3d::Exp(Eigen::Vector3d(0.0, 0.3, 0.0)), Eigen::Vector3d(0.4, -0.1, 0.2));
+    const std::unique_ptr<ceres::CostFunction> offset_cost(
+        CuboidBoxError::Create(CarSize(), KittiLike(), box, 2.0, T_o_box));
+    EXPECT_TRUE(JacobiansMatch(*offset_cost, {s.pose_w_c.data(), s.pose_w_o.data()}, {Se3(), Se3()}, 1e-5))
+        << "trial " << trial;
   }
+}
+
+// The cuboid at T_o_box in the object frame projects as the centred cuboid of the object pose T_w_o T_o_box.
+TEST(DynamicCostsTest, CuboidBoxOffsetPlacesTheCuboidInTheObjectFrame) {
+  std::mt19937 rng(8);
+  const BoxScene s = RandomBoxScene(rng);
+  const SE3d T_o_box(geometry::SO3d::Exp(Eigen::Vector3d(0.0, -0.2, 0.0)), Eigen::Vector3d(-0.5, 0.1, 0.3));
+  const Eigen::Vector4d box = ProjectedBox(CarSize(), KittiLike(), s.T_w_c, s.T_w_o) + Eigen::Vector4d(2, 1, -3, 4);
+  std::array<double, 4> centred{}, offset{};
+  ASSERT_TRUE(CuboidBoxError(CarSize(), KittiLike(), box, 1.0)(s.pose_w_c.data(), Params(s.T_w_o * T_o_box).data(),
+                                                              centred.data()));
+  ASSERT_TRUE(CuboidBoxError(CarSize(), KittiLike(), box, 1.0, T_o_box)(s.pose_w_c.data(), s.pose_w_o.data(),
+                                                                       offset.data()));
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(offset[k], centred[k], 1e-9) << k;
+  // And it is not the centred cuboid of T_w_o itself.
+  std::array<double, 4> at_origin{};
+  ASSERT_TRUE(CuboidBoxError(CarSize(), KittiLike(), box, 1.0)(s.pose_w_c.data(), s.pose_w_o.data(), at_origin.data()));
+  double difference = 0.0;
+  for (int k = 0; k < 4; ++k) difference += std::abs(at_origin[k] - offset[k]);
+  EXPECT_GT(difference, 1.0);
 }
 
 // The checks above must be able to fail: a cost whose Jacobian on T_w_o is off by 1 % is rejected.

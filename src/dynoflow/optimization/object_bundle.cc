@@ -217,7 +217,7 @@ ObjectWindowResult ObjectWindowBA(const ObjectWindowProblem& problem, const Came
     // Checked even when unused: the ids must be consistent either way.
     const std::vector<int> block_ids = {frame_of(o.frame), object_pose_of(o.object, o.frame)};
     if (!options.BoxesEnabled()) continue;
-    add(Kind::kBox, static_cast<int>(i), CuboidBoxError::Create(o.size, model.left, o.box, options.box_sigma_px),
+    add(Kind::kBox, static_cast<int>(i), CuboidBoxError::Create(o.size, model.left, o.box, options.box_sigma_px, o.T_o_box),
         measurement_loss.get(), block_ids);
   }
   if (options.MotionPriorEnabled()) {

@@ -64,12 +64,13 @@ struct PointToPlaneObservation {
 };
 
 // A 2D detection box (x1, y1, x2, y2) in undistorted pixels of the left image of `frame`, of an object with
-// the 3D box `size` centred on its object frame.
+// the 3D box `size` at T_o_box in its object frame (identity: centred on it).
 struct BoxObservation {
   FrameId frame;
   ObjectId object;
   Eigen::Vector4d box = Eigen::Vector4d::Zero();
   CuboidSize size;
+  geometry::SE3d T_o_box;
 };
 
 // Expected body-frame motion H_a_b = T_{o_a o_b} of `object` from frame `from` to frame `to` (e.g. the last

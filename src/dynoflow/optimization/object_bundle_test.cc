@@ -224,7 +224,7 @@ void AddBoxes(const Scene& s, double noise_px, ObjectWindowProblem& p, std::mt19
     }
     if (!InImage(s, box.head<2>()) || !InImage(s, box.tail<2>())) continue;
     for (int c = 0; c < 4; ++c) box[c] += n(rng);
-    p.boxes.push_back({Frame(k), kObject, box, s.size});
+    p.boxes.push_back({Frame(k), kObject, box, s.size, SE3d()});
   }
 }
 
