@@ -22,6 +22,7 @@ optimization::ObjectWindowResult SolveWithoutOutliers(const optimization::Object
   inliers.observations.clear();
   inliers.dynamic_observations.clear();
   inliers.point_to_plane.clear();
+  inliers.boxes.clear();
   for (size_t i = 0; i < problem.observations.size(); ++i) {
     if (solved.static_inliers[i]) inliers.observations.push_back(problem.observations[i]);
   }
@@ -31,8 +32,13 @@ optimization::ObjectWindowResult SolveWithoutOutliers(const optimization::Object
   for (size_t i = 0; i < problem.point_to_plane.size(); ++i) {
     if (solved.point_to_plane_inliers[i]) inliers.point_to_plane.push_back(problem.point_to_plane[i]);
   }
-  if (inliers.observations.size() + inliers.dynamic_observations.size() + inliers.point_to_plane.size() ==
-      problem.observations.size() + problem.dynamic_observations.size() + problem.point_to_plane.size()) {
+  for (size_t i = 0; i < problem.boxes.size(); ++i) {
+    if (solved.box_inliers[i]) inliers.boxes.push_back(problem.boxes[i]);
+  }
+  if (inliers.observations.size() + inliers.dynamic_observations.size() + inliers.point_to_plane.size() +
+          inliers.boxes.size() ==
+      problem.observations.size() + problem.dynamic_observations.size() + problem.point_to_plane.size() +
+          problem.boxes.size()) {
     return solved;
   }
   for (size_t i = 0; i < solved.frames.size(); ++i) inliers.frames[i].T_w_c = solved.frames[i].T_w_c;
@@ -58,6 +64,7 @@ Status ObjectBackendOptions::Validate() const {
   if (object_depth != "reprojection" && object_depth != "point_to_plane" && object_depth != "none") {
     return Status::Error("object_depth must be reprojection, point_to_plane or none, got '" + object_depth + "'");
   }
+  if (!(box_sigma_px >= 0.0)) return Status::Error("box_sigma_px must be >= 0 (0: off)");
   if (!(reprojection_to_point_to_plane_ratio > 0.0) || !(point_to_plane_sigma_m > 0.0)) {
     return Status::Error("reprojection_to_point_to_plane_ratio and point_to_plane_sigma_m must be > 0");
   }
@@ -118,6 +125,9 @@ optimization::ObjectWindowProblem ObjectBackend::BuildProblem(std::set<ObjectId>
         if (observed == 0) continue;
         problem.object_poses.push_back({o.id, f.id, o.T_w_b, !posed.contains(o.id)});
         posed.insert(o.id);
+        if (options_.box_sigma_px > 0.0 && o.box) {
+          problem.boxes.push_back({f.id, o.id, o.box->box, o.box->size, o.box->T_b_box});
+        }
         for (const BackendPointObservation& p : o.points) {
           if (point_count.at({o.id, p.point}) < 2) continue;
           if (added_points.insert({o.id, p.point}).second) {
@@ -145,6 +155,7 @@ optimization::ObjectWindowProblem ObjectBackend::BuildProblem(std::set<ObjectId>
                   [&](const optimization::DynamicObservation& o) { return unsolved(o.object); });
     std::erase_if(problem.point_to_plane,
                   [&](const optimization::PointToPlaneObservation& o) { return unsolved(*o.object); });
+    std::erase_if(problem.boxes, [&](const optimization::BoxObservation& o) { return unsolved(o.object); });
   }
   if (options_.estimator_sigma_rot_rad > 0.0) {
     std::set<std::pair<ObjectId, FrameId>> posed;
@@ -196,6 +207,7 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   const optimization::ObjectWindowProblem problem = BuildProblem(&solved_objects);
   result.static_observations = static_cast<int>(problem.observations.size());
   result.dynamic_observations = static_cast<int>(problem.dynamic_observations.size());
+  result.box_observations = static_cast<int>(problem.boxes.size());
   if (problem.observations.empty() && problem.dynamic_observations.empty()) return result;
 
   optimization::ObjectBundleOptions ba;
@@ -206,6 +218,7 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   ba.max_iterations = options_.max_iterations;
   ba.reprojection_to_point_to_plane_ratio = options_.reprojection_to_point_to_plane_ratio;
   ba.point_to_plane_sigma_m = options_.point_to_plane_sigma_m;
+  ba.box_sigma_px = options_.box_sigma_px;
   const optimization::ObjectWindowResult solved = SolveWithoutOutliers(problem, model, ba);
   if (!solved.report.usable) return result;
 

@@ -5,7 +5,8 @@
 //     inliers), from the static reprojections;
 //   - each object's body poses T_w_b (a frame fixed to the object, tracking::ObjectEstimate::T_w_b) and its
 //     points in the body frame, from the dynamic reprojections through T_w_c^-1 T_w_b, with a
-//     constant-velocity prior on the body poses and the object estimator's frame-to-frame motion as a prior.
+//     constant-velocity prior on the body poses and the object estimator's frame-to-frame motion as a prior;
+//   - optionally, each object's cuboid projected against its 2D box in the frames where it was seen whole.
 // With depth (stereo, or RGB-D as a virtual stereo camera) every reprojection has a right u, so depth enters
 // the solve in pixels. Gauges: the static landmarks stay at the front end's map (or, when they are refined
 // too, the oldest camera is fixed), and each object's oldest pose in the window is fixed. Solved once per
@@ -59,6 +60,9 @@ struct ObjectBackendOptions {
   std::string object_depth = "reprojection";
   double reprojection_to_point_to_plane_ratio = 2.0;
   double point_to_plane_sigma_m = 0.01;
+  // The projected cuboid against the object's 2D box (CuboidBoxError), in the frames where it was seen whole;
+  // 0 = off.
+  double box_sigma_px = 2.0;
 
   Status Validate() const;
 };
@@ -72,6 +76,14 @@ struct BackendPointObservation {
   std::optional<Eigen::Vector3d> n_c;  // unit normal of the depth surface at p_c (camera frame), when known
 };
 
+// An object's 2D box in the left image (x1, y1, x2, y2, undistorted pixels) when it was seen whole, with the
+// estimator's cuboid: its size and its pose in the body frame.
+struct BackendBox {
+  Eigen::Vector4d box = Eigen::Vector4d::Zero();
+  optimization::CuboidSize size;
+  geometry::SE3d T_b_box;
+};
+
 struct BackendObject {
   ObjectId id;
   geometry::SE3d T_w_b;  // the estimator's body pose in this frame
@@ -81,6 +93,7 @@ struct BackendObject {
   std::vector<BackendPointObservation> points;  // none: the pose is only carried (e.g. predicted)
   // Set by the backend: the estimator's body-frame motion from the previous frame, T_b(k-1)^-1 T_b(k).
   std::optional<geometry::SE3d> estimator_motion;
+  std::optional<BackendBox> box;  // for the cuboid-vs-box term (ObjectBackendOptions::box_sigma_px)
 };
 
 struct BackendFrame {
@@ -96,6 +109,7 @@ struct BackendResult {
   std::map<ObjectId, geometry::SE3d> T_w_b;  // every object of the frame
   int static_observations = 0;
   int dynamic_observations = 0;
+  int box_observations = 0;
   int objects_solved = 0;  // objects with enough points in the window
 };
 

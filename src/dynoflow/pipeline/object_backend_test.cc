@@ -18,7 +18,11 @@ using geometry::SO3d;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 // A KITTI-like rectified rig driving forward 1 m a frame past static points, with a car 12-20 m ahead
-// driving 1.2 m a frame while it turns 0.02 rad a frame. Observations are exact plus 0.3 px of noise.
+// driving 1.2 m a frame while it turns 0.02 rad a frame; its box sits at kBodyBox in its body frame.
+// Observations are exact plus 0.3 px of noise, its 2D boxes plus 1 px.
+const SE3d kBodyBox(SO3d::Exp(Eigen::Vector3d(0, 0.1, 0)), Eigen::Vector3d(0.3, 0.0, -0.2));
+constexpr optimization::CuboidSize kCarBox{4.0, 1.4, 1.8};  // length, height, width
+
 struct Scene {
   optimization::CameraModel model;
   std::vector<Eigen::Vector3d> landmarks;      // world
@@ -26,19 +30,19 @@ struct Scene {
   std::vector<Eigen::Vector3d> object_normals;  // body frame, unit
   std::mt19937_64 rng{7};
 
-  Scene() {
+  explicit Scene(int num_object_points = 150) {
     model = optimization::CameraModel::Stereo(test::KittiRig());
     std::uniform_real_distribution<double> x(-15, 15), y(-3, 1.5), z(8, 60), u(-1, 1);
     for (int i = 0; i < 300; ++i) landmarks.emplace_back(x(rng), y(rng), z(rng));
     // On the faces of a 4 x 1.4 x 1.8 m box, with the faces' outward normals.
     const Eigen::Vector3d half(2.0, 0.7, 0.9);
-    for (int i = 0; i < 150; ++i) {
+    for (int i = 0; i < num_object_points; ++i) {
       const int axis = i % 3;
       const double side = (i / 3) % 2 == 0 ? 1.0 : -1.0;
       Eigen::Vector3d p(half.x() * u(rng), half.y() * u(rng), half.z() * u(rng));
       p(axis) = side * half(axis);
-      object_points.push_back(p);
-      object_normals.push_back(side * Eigen::Vector3d::Unit(axis));
+      object_points.push_back(kBodyBox * p);
+      object_normals.push_back(kBodyBox.so3() * (side * Eigen::Vector3d::Unit(axis)));
     }
   }
   static SE3d Camera(int k) { return SE3d(SO3d(), Eigen::Vector3d(0, 0, 1.0 * k)); }
@@ -57,6 +61,22 @@ struct Scene {
     if (obs.uv.x() < 0 || obs.uv.y() < 0 || obs.uv.x() > 1241 || obs.uv.y() > 374) return std::nullopt;
     obs.uv_right = Eigen::Vector2d(model.RightU(obs.uv.x(), p_c.z()) + noise(rng), obs.uv.y());
     return obs;
+  }
+  // The car's 2D box in frame k (x1, y1, x2, y2) with 1 px of noise; none when a corner leaves the image.
+  std::optional<Eigen::Vector4d> Box(int k) {
+    std::normal_distribution<double> noise(0.0, 1.0);
+    const auto& K = model.left;
+    Eigen::Vector4d box(1e9, 1e9, -1e9, -1e9);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d c((corner & 1) ? 2.0 : -2.0, (corner & 2) ? 0.7 : -0.7, (corner & 4) ? 0.9 : -0.9);
+      const Eigen::Vector3d p_c = Camera(k).inverse() * (Body(k) * (kBodyBox * c));
+      const Eigen::Vector2d uv(K.fx * p_c.x() / p_c.z() + K.cx, K.fy * p_c.y() / p_c.z() + K.cy);
+      if (p_c.z() < 1.0 || uv.x() < 0 || uv.y() < 0 || uv.x() > 1241 || uv.y() > 374) return std::nullopt;
+      box = Eigen::Vector4d(std::min(box[0], uv.x()), std::min(box[1], uv.y()), std::max(box[2], uv.x()),
+                            std::max(box[3], uv.y()));
+    }
+    for (int i = 0; i < 4; ++i) box[i] += noise(rng);
+    return box;
   }
   // Frame k as the front end and the estimator would give it: cameras off by ~1 cm, the body pose by
   // ~8 cm and ~0.6 deg, independently per frame.
@@ -83,6 +103,7 @@ struct Scene {
         o.points.push_back({LandmarkId(static_cast<int64_t>(i)), *obs, p_c, n_c});
       }
     }
+    if (const auto box = Box(k)) o.box = BackendBox{*box, kCarBox, kBodyBox};
     f.objects.push_back(o);
     return f;
   }
@@ -109,12 +130,15 @@ struct WindowErrors {
   double camera_given = 0, camera_refined = 0;                    // summed camera position errors (m)
 };
 
-// Twelve frames of the scene through the backend with the object points' depth entering as `object_depth`.
-WindowErrors RunWindow(const std::string& object_depth) {
-  Scene scene;
+// Twelve frames of the scene through the backend with the object points' depth entering as `object_depth`,
+// and the 2D boxes with `box_sigma_px` (0: not used).
+WindowErrors RunWindow(const std::string& object_depth, double box_sigma_px = ObjectBackendOptions().box_sigma_px,
+                       int num_object_points = 150) {
+  Scene scene(num_object_points);
   ObjectBackendOptions options;
   options.enabled = true;
   options.object_depth = object_depth;
+  options.box_sigma_px = box_sigma_px;
   ObjectBackend backend(options);
   constexpr int kFrames = 12;
   std::vector<SE3d> given, refined;
@@ -160,6 +184,16 @@ TEST(ObjectBackendTest, TwoDimensionalOnlyIsWorseThanWithDepth) {
   EXPECT_GT(two_d.t_refined, 2.0 * with_depth.t_refined);
 }
 
+// The projected cuboid against the car's 2D boxes gives a 2D-only window on a car with few points (20) the
+// distance it lacks (measured: 0.107 -> 0.065 m and 0.51 -> 0.41 deg per frame). With 150 points the
+// reprojections alone already fix it and the boxes change little.
+TEST(ObjectBackendTest, BoxesHelpTheTwoDimensionalWindow) {
+  const WindowErrors two_d = RunWindow("none", 0.0, 20);
+  const WindowErrors with_boxes = RunWindow("none", 1.0, 20);
+  EXPECT_LT(with_boxes.t_refined, 0.7 * two_d.t_refined) << two_d.t_refined << " -> " << with_boxes.t_refined;
+  EXPECT_LT(with_boxes.r_refined, two_d.r_refined) << two_d.r_refined << " -> " << with_boxes.r_refined;
+}
+
 TEST(ObjectBackendTest, WithoutDynamicPointsTheObjectsKeepTheirPoses) {
   Scene scene;
   ObjectBackendOptions options;
@@ -196,6 +230,9 @@ TEST(ObjectBackendTest, OptionsValidate) {
   EXPECT_FALSE(o.Validate().ok());
   o.motion_sigma_trans_m = 0.0;
   EXPECT_TRUE(o.Validate().ok());
+  o = ObjectBackendOptions();
+  o.box_sigma_px = -1.0;
+  EXPECT_FALSE(o.Validate().ok());
   o = ObjectBackendOptions();
   o.object_depth = "lidar";
   EXPECT_FALSE(o.Validate().ok());

@@ -170,7 +170,12 @@ BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const In
     if (o.confirmed && o.observation != tracking::ObjectObservation::kPredicted) {
       index[static_cast<int>(o.state.id.value())] = b.objects.size();
     }
-    b.objects.push_back({o.state.id, o.T_w_b, o.observation == tracking::ObjectObservation::kNew, {}, std::nullopt});
+    BackendObject& object =
+        b.objects.emplace_back(o.state.id, o.T_w_b, o.observation == tracking::ObjectObservation::kNew);
+    if (o.image_box) {
+      // ObjectState::size is (length, width, height).
+      object.box = BackendBox{*o.image_box, {o.state.size.x(), o.state.size.z(), o.state.size.y()}, o.T_b_o};
+    }
   }
   for (const InstancePoint& p : points_) {
     const auto it = index.find(p.object);

@@ -182,6 +182,7 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   backend.Field("object_depth", b.object_depth);
   backend.Field("reprojection_to_point_to_plane_ratio", b.reprojection_to_point_to_plane_ratio);
   backend.Field("point_to_plane_sigma_m", b.point_to_plane_sigma_m);
+  backend.Field("box_sigma_px", b.box_sigma_px);
   auto global = v.Section("global_ba");
   global.Field("enabled", o.global_ba.enabled);
   global.Field("max_iterations", o.global_ba.max_iterations);

@@ -189,6 +189,7 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
   // Areas first, so that large objects get a coarser grid.
   std::unordered_map<int32_t, int> area;
   std::unordered_map<int32_t, ImageCut> cut;
+  std::unordered_map<int32_t, Eigen::Vector4i> bounds;  // column and row extremes (c_min, r_min, c_max, r_max)
   // The other instances each instance touches above, below, left and right of it: those nearer hide it
   // there, and it goes on behind them.
   enum Side { kTop, kBottom, kLeft, kRight };
@@ -202,7 +203,9 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     const bool top = r <= border, bottom = r >= mask.rows - 1 - border;
     for (int c = 0; c < mask.cols; ++c) {
       if (m[c] <= 0) continue;
-      ++area[m[c]];
+      if (++area[m[c]] == 1) bounds[m[c]] = Eigen::Vector4i(c, r, c, r);
+      Eigen::Vector4i& b = bounds[m[c]];
+      b = Eigen::Vector4i(std::min(b[0], c), std::min(b[1], r), std::max(b[2], c), std::max(b[3], r));
       ImageCut& k = cut[m[c]];
       k.top |= top;
       k.bottom |= bottom;
@@ -263,6 +266,7 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     ObjectSamples o;
     o.band = {z_med - band, z_med + band};
     o.cut = cut[static_cast<int32_t>(id.value())];
+    o.image_box = bounds.at(static_cast<int32_t>(id.value())).cast<double>() + Eigen::Vector4d(-0.5, -0.5, 0.5, 0.5);
     for (const Sample& s : samples) {
       if (o.band.Contains(s.z)) o.samples.push_back(s);
     }
@@ -804,6 +808,7 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
     Track& track = it->second;
     const SE3d T_w_b_out = options_.smooth_pose ? track.filter.T_w_o() : track.T_w_b;
     ObjectEstimate e = MakeEstimate(track, T_w_b_out, frame.t_ns, observation);
+    if (!samples.cut.any()) e.image_box = samples.image_box;
     e.num_points = static_cast<int>(p_c.size());
     e.num_correspondences = static_cast<int>(corr.size());
     e.num_inliers = num_inliers;

@@ -196,6 +196,9 @@ struct ObjectEstimate {
   // points), and in the object frame, motion_o = T_w_o(k-1)^-1 T_w_o(k) for a box frame fixed to the object.
   std::optional<geometry::SE3d> H_w;
   std::optional<geometry::SE3d> motion_o;
+  // The instance's 2D box (x1, y1, x2, y2: the outer edges of its mask pixels, pixel centres at integers)
+  // when the object was seen in this frame with no side cut by the image border or a nearer instance.
+  std::optional<Eigen::Vector4d> image_box;
   int num_points = 0;           // valid points of this frame after the depth band
   int num_correspondences = 0;  // 3D-3D correspondences with the previous frame
   int num_inliers = 0;          // of those, inliers of the motion (ICP: points within 2 voxels of the model)
@@ -227,11 +230,13 @@ class ObjectEstimator {
   // there, and the box sides running that way were not seen whole.
   struct ImageCut {
     bool top = false, bottom = false, left = false, right = false;
+    bool any() const { return top || bottom || left || right; }
   };
   struct ObjectSamples {
     std::vector<Sample> samples;  // inside the depth band
     DepthBand band;
     ImageCut cut;
+    Eigen::Vector4d image_box = Eigen::Vector4d::Zero();  // ObjectEstimate::image_box, cut or not
   };
   // Accumulated points of one voxel (body frame), weighted by their depth information 1 / sigma^2, with the
   // sharpest observation's depth sigma and viewing ray (unit, body frame), along which its error lies.

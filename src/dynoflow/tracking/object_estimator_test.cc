@@ -323,6 +323,38 @@ TEST(ObjectEstimatorTest, ObjectHiddenByANearerOneGrowsBehindIt) {
   EXPECT_NEAR(height_with_lower_half_at(6.0f), 1.53, 0.05);   // in front: cut, grown to the prior
 }
 
+// The 2D box of an object seen whole is its mask's outer edges; one cut by the image border or hidden in
+// part by a nearer instance has none (its mask is not the object's silhouette).
+TEST(ObjectEstimatorTest, ImageBoxOnlyForObjectsSeenWhole) {
+  BoxScene scene;
+  const ObjectFrameInput whole = scene.Render(0, SE3d(), Yaw(-M_PI / 2, Vector3d(0.0, 0.0, 10.0)));
+  const auto box_of = [&](const ObjectFrameInput& in) -> std::optional<Eigen::Vector4d> {
+    ObjectEstimator estimator(scene.camera, BoxOptions());
+    for (const ObjectEstimate& e : estimator.Process(in)) {
+      if (e.state.id == ObjectId(kId)) return e.image_box;
+    }
+    ADD_FAILURE() << "the car was not estimated";
+    return std::nullopt;
+  };
+  const cv::Rect mask_box = cv::boundingRect(whole.instance_mask == kId);
+  const std::optional<Eigen::Vector4d> box = box_of(whole);
+  ASSERT_TRUE(box.has_value());
+  EXPECT_DOUBLE_EQ((*box)[0], mask_box.x - 0.5);
+  EXPECT_DOUBLE_EQ((*box)[1], mask_box.y - 0.5);
+  EXPECT_DOUBLE_EQ((*box)[2], mask_box.x + mask_box.width - 0.5);
+  EXPECT_DOUBLE_EQ((*box)[3], mask_box.y + mask_box.height - 0.5);
+  // Cut by the left image border.
+  EXPECT_FALSE(box_of(scene.Render(0, SE3d(), Yaw(-M_PI / 2, Vector3d(-5.5, 0.0, 10.0)))).has_value());
+  // Its right part behind a nearer instance.
+  ObjectFrameInput hidden = whole;
+  hidden.instance_mask = whole.instance_mask.clone();
+  hidden.depth = whole.depth.clone();
+  const cv::Rect right(mask_box.x + mask_box.width / 2, mask_box.y - 5, mask_box.width, mask_box.height + 10);
+  hidden.instance_mask(right).setTo(kId + 1);
+  hidden.depth(right).setTo(6.0f);
+  EXPECT_FALSE(box_of(hidden).has_value());
+}
+
 // A car that seems to turn faster than a car can (60 degrees in one 10 Hz frame, the kind of rotation ICP
 // finds on the few points of a distant car) is predicted, not tracked; a person may turn that fast.
 TEST(ObjectEstimatorTest, ImplausibleTurnOfAVehicleIsRejected) {
