@@ -161,7 +161,7 @@ OdometryResult VisualOdometry::Process(const io::FrameInput& frame, const cv::Ma
   {
     ScopedTimer timer(timings, "measurements");
     measurements = Measure(*tracks, frame.depth);
-    if (!dynamic_mask.empty()) result.num_dynamic = DropDynamic(dynamic_mask, measurements);
+    if (!dynamic_mask.empty()) result.num_dynamic = DropDynamic(dynamic_mask, measurements, result.num_forgotten);
   }
 
   std::vector<int64_t> estimate_inlier_tracks;
@@ -276,7 +276,8 @@ std::vector<std::pair<LandmarkId, Eigen::Vector3d>> VisualOdometry::Landmarks() 
   return out;
 }
 
-int VisualOdometry::DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measurement>& measurements) const {
+int VisualOdometry::DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measurement>& measurements,
+                                int& forgotten) {
   DYNOFLOW_CHECK(dynamic_mask.cols == info_.left.width && dynamic_mask.rows == info_.left.height)
       << "dynamic mask of size " << dynamic_mask.size() << " for images of " << info_.left.width << "x"
       << info_.left.height;
@@ -287,7 +288,23 @@ int VisualOdometry::DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measure
     const int y = std::clamp(static_cast<int>(std::lround(m.uv_raw.y())), 0, dynamic_mask.rows - 1);
     return dynamic_mask.type() == CV_8UC1 ? dynamic_mask.at<uint8_t>(y, x) != 0 : dynamic_mask.at<int32_t>(y, x) != 0;
   };
+  std::vector<int64_t> dropped;
+  for (const Measurement& m : measurements) {
+    if (on_mask(m)) dropped.push_back(m.track);
+  }
+  forgotten = ForgetTracks(dropped);
   return static_cast<int>(std::erase_if(measurements, on_mask));
+}
+
+int VisualOdometry::ForgetTracks(const std::vector<int64_t>& tracks) {
+  int forgotten = 0;
+  for (int64_t track : tracks) {
+    if (landmarks_.erase(track) == 0) continue;
+    ++forgotten;
+    for (Keyframe& k : window_) k.tracks.erase(track);
+    for (Keyframe& k : link_candidates_) k.tracks.erase(track);
+  }
+  return forgotten;
 }
 
 VisualOdometry::PoseEstimate VisualOdometry::EstimatePose(const std::vector<Measurement>& measurements,

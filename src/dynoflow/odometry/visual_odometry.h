@@ -60,6 +60,9 @@ struct OdometryResult {
   int num_tracks = 0;
   int num_correspondences = 0;  // tracks with a landmark
   int num_dynamic = 0;          // tracks on the dynamic mask, left out of the pose and the map
+  // Landmarks whose track is on the dynamic mask, removed with their keyframe observations: the thing they
+  // sat on moves (a parked car that drives off), or the track slid onto a mover.
+  int num_forgotten = 0;
   int pnp_inliers = 0;          // 0 when RANSAC failed or did not run
   int inliers = 0;              // of the motion-only BA after its outlier rejection
   // Keyframes: observations in the window BA and those kept as inliers (0 when it did not run).
@@ -145,8 +148,13 @@ class VisualOdometry {
   };
 
   std::vector<Measurement> Measure(const flow::FrameTracks& tracks, const cv::Mat& depth) const;
-  // Removes the measurements on the dynamic mask; returns how many.
-  int DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measurement>& measurements) const;
+  // Removes the measurements on the dynamic mask and forgets their tracks' landmarks (ForgetTracks);
+  // returns how many measurements were removed, and the landmarks forgotten in `forgotten`.
+  int DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measurement>& measurements, int& forgotten);
+  // Removes the landmarks of `tracks` and the tracks from every keyframe kept, so that a landmark made
+  // later for the same track does not inherit observations of where the point was before. Returns how many
+  // landmarks were removed.
+  int ForgetTracks(const std::vector<int64_t>& tracks);
   PoseEstimate EstimatePose(const std::vector<Measurement>& measurements, const geometry::SE3d& T_pred,
                             TimingStats& timings);
   void CreateMetricLandmarks(const std::vector<Measurement>& measurements, const geometry::SE3d& T_w_c);

@@ -168,6 +168,39 @@ TEST(VisualOdometryTest, BlankFrameIsInvalidWithConstantVelocityPoseAndTrackingR
   EXPECT_LT(((gt_first.inverse() * gt_last).translation() - results.back().T_w_c.translation()).norm(), 1.0);
 }
 
+// A region that turns dynamic (a parked car driving off) takes its landmarks with it: the landmarks whose
+// tracks are on the mask are forgotten once, nothing on the mask is a static observation, and once the
+// mask is gone the region's tracks get new landmarks.
+TEST(VisualOdometryTest, LandmarksOnTheDynamicMaskAreForgotten) {
+  const synth::SceneGenerator generator = MakeGenerator("driving_static", 20);
+  VisualOdometry odometry(generator.Info(), OdometryOptions());
+  const cv::Rect region(0, 0, generator.Info().left.width / 3, generator.Info().left.height);
+  cv::Mat mask(generator.Info().left.height, generator.Info().left.width, CV_8U, cv::Scalar(0));
+  mask(region).setTo(255);
+  const auto in_region = [&](const odometry::StaticObservation& o) {
+    return region.contains(cv::Point(static_cast<int>(std::lround(o.obs.uv.x())), static_cast<int>(std::lround(o.obs.uv.y()))));
+  };
+  std::vector<OdometryResult> results;
+  for (int k = 0; k < generator.NumFrames(); ++k) {
+    results.push_back(odometry.Process(generator.Render(k), k >= 8 && k < 14 ? mask : cv::Mat()));
+  }
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(results[k].num_forgotten, 0) << "frame " << k;
+  EXPECT_GT(results[8].num_forgotten, 20);
+  EXPECT_GT(results[8].num_dynamic, results[8].num_forgotten);  // tracks without landmarks too
+  for (int k = 8; k < 14; ++k) {
+    EXPECT_TRUE(results[k].valid) << "frame " << k;
+    EXPECT_EQ(std::count_if(results[k].static_observations.begin(), results[k].static_observations.end(), in_region), 0)
+        << "frame " << k;
+  }
+  int back = 0;
+  for (int k = 14; k < generator.NumFrames(); ++k) {
+    EXPECT_TRUE(results[k].valid) << "frame " << k;
+    back += static_cast<int>(
+        std::count_if(results[k].static_observations.begin(), results[k].static_observations.end(), in_region));
+  }
+  EXPECT_GT(back, 0);
+}
+
 TEST(VisualOdometryTest, IsDeterministic) {
   const synth::SceneGenerator generator = MakeGenerator("driving_static", 8);
   std::vector<SE3d> first, second;
