@@ -145,7 +145,8 @@ class DenseMotionTest {
 // Which instances of the dataset's or a detector's masks are static (parked cars, people standing): their
 // pixels' residuals under the camera motion (DenseMotionTest, on the previous frame's instance mask)
 // decide per frame, as perception::DecideInstanceMotion does for points; an instance is static after
-// StaticInstanceOptions::static_frames such decisions in a row and moving again at the first moving one.
+// StaticInstanceOptions::static_frames such decisions in a row and moving again after moving_frames moving
+// ones in a row.
 // Unknown and moving instances stay out of the camera pose.
 class StaticInstanceFilter {
  public:
@@ -195,10 +196,13 @@ class StaticInstanceFilter {
       if (c.first < min_pixels_) continue;  // too little seen: no decision
       if (static_cast<double>(c.second) > options_.moving_fraction * c.first) {
         streak_[id] = 0;
-        static_ids_.erase(id);
-      } else if (++streak_[id] >= options_.static_frames) {
-        static_ids_.insert(id);
-        ++static_decisions_;
+        if (++moving_streak_[id] >= options_.moving_frames) static_ids_.erase(id);
+      } else {
+        moving_streak_[id] = 0;
+        if (++streak_[id] >= options_.static_frames) {
+          static_ids_.insert(id);
+          ++static_decisions_;
+        }
       }
     }
   }
@@ -206,7 +210,8 @@ class StaticInstanceFilter {
   DenseMotionTest test_;
   int min_pixels_;  // at the working resolution
   cv::Mat prev_mask_;  // the previous frame's instances at the working resolution
-  std::unordered_map<int, int> streak_;  // consecutive static decisions per id
+  std::unordered_map<int, int> streak_;         // consecutive static decisions per id
+  std::unordered_map<int, int> moving_streak_;  // consecutive moving decisions per id
   std::set<int> static_ids_;
   int64_t static_decisions_ = 0;
 };
@@ -518,7 +523,9 @@ Status ClassAgnosticOptions::Validate() const {
 }
 
 Status StaticInstanceOptions::Validate() const {
-  if (min_pixels < 1 || static_frames < 1) return Status::Error("min_pixels and static_frames must be >= 1");
+  if (min_pixels < 1 || static_frames < 1 || moving_frames < 1) {
+    return Status::Error("min_pixels, static_frames and moving_frames must be >= 1");
+  }
   if (!(moving_fraction > 0.0 && moving_fraction < 1.0)) {
     return Status::Error(fmt::format("moving_fraction must be in (0, 1), got {}", moving_fraction));
   }

@@ -74,6 +74,9 @@ struct StaticInstanceOptions {
   int min_pixels = 400;          // fewer tested pixels (full resolution): no decision that frame
   double moving_fraction = 0.5;  // as perception::InstanceDecisionOptions::moving_fraction
   int static_frames = 3;
+  // A static instance is masked again after this many moving decisions in a row: a single noisy one would
+  // take its landmarks away from the camera tracker (odometry::OdometryResult::num_forgotten).
+  int moving_frames = 2;
   Status Validate() const;
 };
 

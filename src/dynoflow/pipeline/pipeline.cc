@@ -164,6 +164,7 @@ void VisitPipeline(V& v, PipelineOptions& o) {
   statics.Field("min_pixels", si.min_pixels);
   statics.Field("moving_fraction", si.moving_fraction);
   statics.Field("static_frames", si.static_frames);
+  statics.Field("moving_frames", si.moving_frames);
   auto backend = v.Section("backend");
   ObjectBackendOptions& b = o.backend;
   backend.Field("enabled", b.enabled);
