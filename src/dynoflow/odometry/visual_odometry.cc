@@ -301,8 +301,12 @@ int VisualOdometry::ForgetTracks(const std::vector<int64_t>& tracks) {
   for (int64_t track : tracks) {
     if (landmarks_.erase(track) == 0) continue;
     ++forgotten;
-    for (Keyframe& k : window_) k.tracks.erase(track);
-    for (Keyframe& k : link_candidates_) k.tracks.erase(track);
+    for (std::deque<Keyframe>* keyframes : {&window_, &link_candidates_}) {
+      for (Keyframe& k : *keyframes) {
+        k.tracks.erase(track);
+        k.raw_uv.erase(track);
+      }
+    }
   }
   return forgotten;
 }
@@ -461,23 +465,29 @@ VisualOdometry::Keyframe VisualOdometry::MakeKeyframe(FrameId id, const SE3d& T_
   keyframe.id = id;
   keyframe.T_w_c = T_w_c;
   for (const Measurement& m : measurements) keyframe.tracks[m.track] = m.obs;
-  if (options_.frame_graph.largest_flow_link) keyframe.left = left.clone();
+  if (options_.frame_graph.largest_flow_link) {
+    keyframe.left = left.clone();
+    for (const Measurement& m : measurements) keyframe.raw_uv[m.track] = m.uv_raw;
+  }
   return keyframe;
 }
 
 TrackObservations VisualOdometry::LinkObservations(const Keyframe& newest, const Keyframe& link) const {
   TrackObservations out;
   const flow::PatchAlignmentOptions align;
-  for (const auto& [track, obs] : link.tracks) {
-    const auto it = newest.tracks.find(track);
-    if (it == newest.tracks.end() || !landmarks_.contains(track)) continue;
+  for (const auto& [track, uv_link] : link.raw_uv) {
+    const auto it = newest.raw_uv.find(track);
+    if (it == newest.raw_uv.end() || !landmarks_.contains(track) || !link.tracks.contains(track) ||
+        !newest.tracks.contains(track)) {
+      continue;
+    }
     const std::optional<flow::LssdPatch> patch =
-        flow::LssdPatch::Create(newest.left, it->second.uv.cast<float>(), options_.tracker.patch_radius);
+        flow::LssdPatch::Create(newest.left, it->second.cast<float>(), options_.tracker.patch_radius);
     if (!patch) continue;
-    const flow::PatchAlignmentResult aligned = patch->Align(link.left, flow::PatchPose{obs.uv.cast<float>(), 0.0f}, align);
+    const flow::PatchAlignmentResult aligned = patch->Align(link.left, flow::PatchPose{uv_link.cast<float>(), 0.0f}, align);
     if (!aligned.converged) continue;
     optimization::Observation refined;
-    refined.uv = aligned.pose.centre.cast<double>();
+    refined.uv = UndistortPixel(info_.left, aligned.pose.centre.cast<double>());
     out[track] = refined;
   }
   return out;

@@ -136,7 +136,10 @@ class VisualOdometry {
     geometry::SE3d T_w_c;
     // Every track of the frame by track id (those with a landmark are its observations).
     TrackObservations tracks;
-    cv::Mat left;  // grey left image, kept for the frame graph's link (empty when the link is off)
+    // For the frame graph's link (empty when it is off): the grey left image and the tracks' raw (distorted)
+    // pixel positions in it.
+    cv::Mat left;
+    std::unordered_map<int64_t, Eigen::Vector2d> raw_uv;
   };
   struct PoseEstimate {
     geometry::SE3d T_w_c;
