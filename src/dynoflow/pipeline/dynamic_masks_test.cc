@@ -2,6 +2,7 @@
 
 #include <map>
 #include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -173,6 +174,76 @@ TEST(DynamicMasksTest, ParkedCarsOfTheDatasetMasksGoBackToTheCameraTracker) {
   EXPECT_EQ(given_back_moving, 0);
   // Each parked car needs static_frames (3) frames to be trusted, and one seen for the first time starts masked.
   EXPECT_GT(given_back_parked, 2 * masked_parked) << "parked: " << given_back_parked << " given back, " << masked_parked << " masked";
+}
+
+// A parked car given back to the camera tracker stays given back through one frame whose flow says it
+// moves (noise), and is masked again after static_instances.moving_frames (2) such frames in a row.
+TEST(DynamicMasksTest, GivenBackInstanceIsMaskedAgainOnlyAfterTwoMovingFrames) {
+  synth::SynthOptions options;
+  options.preset = "driving";
+  options.frames = 85;
+  options.seed = 1;
+  synth::SceneGenerator generator(options);
+  ClassAgnosticOptions exact;
+  exact.flow_sigma_px = 0.25;
+  StaticInstanceOptions statics;
+  statics.enabled = true;
+  ASSERT_EQ(statics.moving_frames, 2);
+  constexpr int kFirst = 55;
+  // Frames kFirst .. options.frames - 1; the flow into each frame in `moving` is set to 4 px rightwards on
+  // the instance `id`, and back (as if it drove off). Returns, per parked instance and frame, whether it is given back
+  // (in view, none of its pixels masked).
+  const auto run = [&](int id, const std::set<int>& moving) {
+    const auto source =
+        CreateMaskSource("dataset", {}, exact, statics, generator.Info(), odometry::OdometryMode::kStereo);
+    TimingStats timings;
+    cv::Mat prev_flow, prev_mask;
+    std::map<int, std::map<int, bool>> given_back;
+    for (int k = kFirst; k < options.frames; ++k) {
+      const io::FrameInput frame = generator.Render(k);
+      const cv::Mat tracker_mask = source->TrackerMask(frame, timings);
+      for (const io::ObjectGt& o : frame.objects_gt) {
+        const int object = static_cast<int>(o.id.value());
+        if (o.moving || cv::countNonZero(Pixels(frame.instance_mask, object)) == 0) continue;
+        given_back[object][k] = cv::countNonZero(Pixels(tracker_mask, object)) == 0;
+      }
+      cv::Mat flow = prev_flow.empty() ? cv::Mat() : prev_flow.clone();
+      cv::Mat flow_bw = frame.flow_bw.clone();
+      if (!flow.empty() && moving.contains(k)) {
+        // Both ways, so that the forward-backward check keeps the pixels.
+        flow.setTo(cv::Scalar(4.0f, 0.0f), Pixels(prev_mask, id));
+        flow_bw.setTo(cv::Scalar(-4.0f, 0.0f), Pixels(frame.instance_mask, id));
+      }
+      source->Instances(frame, {*frame.T_w_c_gt, true, flow, flow_bw}, timings);
+      prev_flow = frame.flow_fw;
+      prev_mask = frame.instance_mask;
+    }
+    return given_back;
+  };
+  // The parked car given back in the most frames, and the first frame from which it stays given back.
+  const std::map<int, std::map<int, bool>> exact_run = run(0, {});
+  int id = 0, best = 0;
+  for (const auto& [candidate, frames] : exact_run) {
+    int count = 0;
+    for (const auto& [k, back] : frames) count += back ? 1 : 0;
+    if (count > best) std::tie(id, best) = std::tie(candidate, count);
+  }
+  ASSERT_GE(best, 10) << "no parked car is given back for long";
+  int f = -1;
+  for (const auto& [k, back] : exact_run.at(id)) {
+    if (back && f < 0) f = k;
+    if (!back) f = -1;
+  }
+  ASSERT_GE(f, 0);
+  ASSERT_TRUE(exact_run.at(id).contains(f + 3));
+  // One moving frame: its decision comes with the flow into f + 1 and acts from f + 2 on.
+  const std::map<int, bool> once = run(id, {f + 1}).at(id);
+  EXPECT_TRUE(once.at(f + 2));
+  EXPECT_TRUE(once.at(f + 3));
+  // Two in a row: masked again from the frame after the second.
+  const std::map<int, bool> twice = run(id, {f + 1, f + 2}).at(id);
+  EXPECT_TRUE(twice.at(f + 2));
+  EXPECT_FALSE(twice.at(f + 3));
 }
 
 // The ground-truth oracle as the detector: each detection's pixels by depth, one ByteTrack identity per
