@@ -1,5 +1,6 @@
 #include "dynoflow/pipeline/dynamic_masks.h"
 
+#include <functional>
 #include <map>
 #include <set>
 #include <tuple>
@@ -134,27 +135,53 @@ TEST(DynamicMasksTest, ClassAgnosticFindsTheMovingCarsOfAStereoStreet) {
   EXPECT_GE(single, 3);
 }
 
-// The dataset's masks on the synthetic street with exact flow and poses (SGBM depth), frames 55-84: the
-// parked cars are given back to the camera tracker, the moving ones never are. Measured over instance-frames
-// of >= 400 px: 50 parked given back, 20 parked still masked (newly seen or not yet trusted), 0 moving.
-TEST(DynamicMasksTest, ParkedCarsOfTheDatasetMasksGoBackToTheCameraTracker) {
+// Frames 55-84 of the 85-frame driving sequence of seed 1 (parked and moving cars) through the dataset's
+// masks with the static-instance filter, with exact flow and poses so that the residual test is measured
+// alone. `visit(frame, tracker_mask)` sees each frame's tracker mask; `edit_flow(k, prev_mask, mask,
+// flow_fw, flow_bw)`, when given, may change the flow handed to the source with frame k (the masks: the
+// instances of frames k-1 and k).
+using FlowEdit = std::function<void(int, const cv::Mat&, const cv::Mat&, cv::Mat&, cv::Mat&)>;
+void RunParkedCars(const StaticInstanceOptions& statics,
+                   const std::function<void(const io::FrameInput&, const cv::Mat&)>& visit,
+                   const FlowEdit& edit_flow = {}) {
   synth::SynthOptions options;
   options.preset = "driving";
   options.frames = 85;
   options.seed = 1;
-  synth::SceneGenerator generator(options);
+  const synth::SceneGenerator generator(options);
   ClassAgnosticOptions exact;
   exact.flow_sigma_px = 0.25;
-  StaticInstanceOptions statics;
-  statics.enabled = true;
   const auto source =
       CreateMaskSource("dataset", {}, exact, statics, generator.Info(), odometry::OdometryMode::kStereo);
   TimingStats timings;
-  cv::Mat prev_flow;
-  int given_back_parked = 0, given_back_moving = 0, masked_parked = 0;
+  cv::Mat prev_flow, prev_mask;
   for (int k = 55; k < options.frames; ++k) {
     const io::FrameInput frame = generator.Render(k);
-    const cv::Mat tracker_mask = source->TrackerMask(frame, timings);
+    visit(frame, source->TrackerMask(frame, timings));
+    cv::Mat flow_fw = prev_flow, flow_bw = frame.flow_bw;
+    if (edit_flow && !flow_fw.empty()) {
+      flow_fw = flow_fw.clone();
+      flow_bw = flow_bw.clone();
+      edit_flow(k, prev_mask, frame.instance_mask, flow_fw, flow_bw);
+    }
+    source->Instances(frame, {*frame.T_w_c_gt, true, flow_fw, flow_bw}, timings);
+    prev_flow = frame.flow_fw;
+    prev_mask = frame.instance_mask;
+  }
+}
+
+StaticInstanceOptions StaticFilterOn() {
+  StaticInstanceOptions statics;
+  statics.enabled = true;
+  return statics;
+}
+
+// The dataset's masks on the synthetic street with exact flow and poses (SGBM depth), frames 55-84: the
+// parked cars are given back to the camera tracker, the moving ones never are. Measured over instance-frames
+// of >= 400 px: 50 parked given back, 20 parked still masked (newly seen or not yet trusted), 0 moving.
+TEST(DynamicMasksTest, ParkedCarsOfTheDatasetMasksGoBackToTheCameraTracker) {
+  int given_back_parked = 0, given_back_moving = 0, masked_parked = 0;
+  RunParkedCars(StaticFilterOn(), [&](const io::FrameInput& frame, const cv::Mat& tracker_mask) {
     for (const io::ObjectGt& o : frame.objects_gt) {
       const int id = static_cast<int>(o.id.value());
       if (cv::countNonZero(Pixels(frame.instance_mask, id)) < 400) continue;
@@ -165,9 +192,7 @@ TEST(DynamicMasksTest, ParkedCarsOfTheDatasetMasksGoBackToTheCameraTracker) {
         (given_back ? given_back_parked : masked_parked) += 1;
       }
     }
-    source->Instances(frame, {*frame.T_w_c_gt, true, prev_flow, frame.flow_bw}, timings);
-    prev_flow = frame.flow_fw;
-  }
+  });
   RecordProperty("parked_given_back", std::to_string(given_back_parked));
   RecordProperty("parked_masked", std::to_string(masked_parked));
   RecordProperty("moving_given_back", std::to_string(given_back_moving));
@@ -179,45 +204,27 @@ TEST(DynamicMasksTest, ParkedCarsOfTheDatasetMasksGoBackToTheCameraTracker) {
 // A parked car given back to the camera tracker stays given back through one frame whose flow says it
 // moves (noise), and is masked again after static_instances.moving_frames (2) such frames in a row.
 TEST(DynamicMasksTest, GivenBackInstanceIsMaskedAgainOnlyAfterTwoMovingFrames) {
-  synth::SynthOptions options;
-  options.preset = "driving";
-  options.frames = 85;
-  options.seed = 1;
-  synth::SceneGenerator generator(options);
-  ClassAgnosticOptions exact;
-  exact.flow_sigma_px = 0.25;
-  StaticInstanceOptions statics;
-  statics.enabled = true;
+  const StaticInstanceOptions statics = StaticFilterOn();
   ASSERT_EQ(statics.moving_frames, 2);
-  constexpr int kFirst = 55;
-  // Frames kFirst .. options.frames - 1; the flow into each frame in `moving` is set to 4 px rightwards on
-  // the instance `id`, and back (as if it drove off). Returns, per parked instance and frame, whether it is given back
-  // (in view, none of its pixels masked).
+  // The flow into each frame in `moving` is set to 4 px rightwards on the instance `id`, and back (as if it
+  // drove off; both ways, so that the forward-backward check keeps the pixels). Returns, per parked
+  // instance and frame, whether it is given back (in view, none of its pixels masked).
   const auto run = [&](int id, const std::set<int>& moving) {
-    const auto source =
-        CreateMaskSource("dataset", {}, exact, statics, generator.Info(), odometry::OdometryMode::kStereo);
-    TimingStats timings;
-    cv::Mat prev_flow, prev_mask;
     std::map<int, std::map<int, bool>> given_back;
-    for (int k = kFirst; k < options.frames; ++k) {
-      const io::FrameInput frame = generator.Render(k);
-      const cv::Mat tracker_mask = source->TrackerMask(frame, timings);
-      for (const io::ObjectGt& o : frame.objects_gt) {
-        const int object = static_cast<int>(o.id.value());
-        if (o.moving || cv::countNonZero(Pixels(frame.instance_mask, object)) == 0) continue;
-        given_back[object][k] = cv::countNonZero(Pixels(tracker_mask, object)) == 0;
-      }
-      cv::Mat flow = prev_flow.empty() ? cv::Mat() : prev_flow.clone();
-      cv::Mat flow_bw = frame.flow_bw.clone();
-      if (!flow.empty() && moving.contains(k)) {
-        // Both ways, so that the forward-backward check keeps the pixels.
-        flow.setTo(cv::Scalar(4.0f, 0.0f), Pixels(prev_mask, id));
-        flow_bw.setTo(cv::Scalar(-4.0f, 0.0f), Pixels(frame.instance_mask, id));
-      }
-      source->Instances(frame, {*frame.T_w_c_gt, true, flow, flow_bw}, timings);
-      prev_flow = frame.flow_fw;
-      prev_mask = frame.instance_mask;
-    }
+    RunParkedCars(
+        statics,
+        [&](const io::FrameInput& frame, const cv::Mat& tracker_mask) {
+          for (const io::ObjectGt& o : frame.objects_gt) {
+            const int object = static_cast<int>(o.id.value());
+            if (o.moving || cv::countNonZero(Pixels(frame.instance_mask, object)) == 0) continue;
+            given_back[object][static_cast<int>(frame.id.value())] = cv::countNonZero(Pixels(tracker_mask, object)) == 0;
+          }
+        },
+        [&](int k, const cv::Mat& prev_mask, const cv::Mat& mask, cv::Mat& flow_fw, cv::Mat& flow_bw) {
+          if (!moving.contains(k)) return;
+          flow_fw.setTo(cv::Scalar(4.0f, 0.0f), Pixels(prev_mask, id));
+          flow_bw.setTo(cv::Scalar(-4.0f, 0.0f), Pixels(mask, id));
+        });
     return given_back;
   };
   // The parked car given back in the most frames, and the first frame from which it stays given back.
