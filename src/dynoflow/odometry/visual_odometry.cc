@@ -289,11 +289,13 @@ int VisualOdometry::DropDynamic(const cv::Mat& dynamic_mask, std::vector<Measure
     return dynamic_mask.type() == CV_8UC1 ? dynamic_mask.at<uint8_t>(y, x) != 0 : dynamic_mask.at<int32_t>(y, x) != 0;
   };
   std::vector<int64_t> dropped;
-  for (const Measurement& m : measurements) {
-    if (on_mask(m)) dropped.push_back(m.track);
-  }
+  std::erase_if(measurements, [&](const Measurement& m) {
+    if (!on_mask(m)) return false;
+    dropped.push_back(m.track);
+    return true;
+  });
   forgotten = ForgetTracks(dropped);
-  return static_cast<int>(std::erase_if(measurements, on_mask));
+  return static_cast<int>(dropped.size());
 }
 
 int VisualOdometry::ForgetTracks(const std::vector<int64_t>& tracks) {
@@ -571,8 +573,7 @@ void VisualOdometry::RunWindowBA(OdometryResult& result, TimingStats& timings) {
     for (const auto& [track, obs] : keyframes[k]->tracks) {
       const auto it = landmarks_.find(track);
       if (it == landmarks_.end() || views.at(track) < 2) continue;
-      optimization::Observation o2 = obs;
-      problem.observations.push_back({keyframes[k]->id, it->second.id, o2});
+      problem.observations.push_back({keyframes[k]->id, it->second.id, obs});
       observation_keys.emplace_back(k, track);
     }
   }
@@ -595,7 +596,7 @@ void VisualOdometry::RunWindowBA(OdometryResult& result, TimingStats& timings) {
     stereo_cx_offset_information_ = prior_information + ba.report.stereo_cx_offset_information;
   }
   for (size_t k = 0; k < window_.size(); ++k) window_[k].T_w_c = ba.frames[k].T_w_c;
-  if (result.window_link) linked->T_w_c = ba.frames.back().T_w_c;
+  if (linked) linked->T_w_c = ba.frames.back().T_w_c;
   for (size_t i = 0; i < landmark_tracks.size(); ++i) landmarks_.at(landmark_tracks[i]).p_w = ba.landmarks[i].p_w;
   // An outlier observation leaves its keyframe (it would only be rejected again); the landmark stays.
   for (size_t i = 0; i < observation_keys.size(); ++i) {

@@ -207,7 +207,6 @@ BackendResult ObjectBackend::Add(BackendFrame frame, const optimization::CameraM
   const optimization::ObjectWindowProblem problem = BuildProblem(&solved_objects);
   result.static_observations = static_cast<int>(problem.observations.size());
   result.dynamic_observations = static_cast<int>(problem.dynamic_observations.size());
-  result.box_observations = static_cast<int>(problem.boxes.size());
   if (problem.observations.empty() && problem.dynamic_observations.empty()) return result;
 
   optimization::ObjectBundleOptions ba;

@@ -109,7 +109,6 @@ struct BackendResult {
   std::map<ObjectId, geometry::SE3d> T_w_b;  // every object of the frame
   int static_observations = 0;
   int dynamic_observations = 0;
-  int box_observations = 0;
   int objects_solved = 0;  // objects with enough points in the window
 };
 

@@ -186,10 +186,14 @@ ObjectEstimator::ObjectEstimator(const geometry::PinholeCamera& camera, const Ob
 
 std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObjects(const cv::Mat& mask,
                                                                                    const cv::Mat& depth) const {
-  // Areas first, so that large objects get a coarser grid.
-  std::unordered_map<int32_t, int> area;
-  std::unordered_map<int32_t, ImageCut> cut;
-  std::unordered_map<int32_t, Eigen::Vector4i> bounds;  // column and row extremes (c_min, r_min, c_max, r_max)
+  // Areas first, so that large objects get a coarser grid; with them, the image borders each instance
+  // reaches and its pixels' extremes (c_min, r_min, c_max, r_max).
+  struct Extent {
+    int area = 0;
+    ImageCut cut;
+    Eigen::Vector4i bounds = Eigen::Vector4i::Zero();
+  };
+  std::unordered_map<int32_t, Extent> extents;
   // The other instances each instance touches above, below, left and right of it: those nearer hide it
   // there, and it goes on behind them.
   enum Side { kTop, kBottom, kLeft, kRight };
@@ -203,10 +207,16 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     const bool top = r <= border, bottom = r >= mask.rows - 1 - border;
     for (int c = 0; c < mask.cols; ++c) {
       if (m[c] <= 0) continue;
-      if (++area[m[c]] == 1) bounds[m[c]] = Eigen::Vector4i(c, r, c, r);
-      Eigen::Vector4i& b = bounds[m[c]];
-      b = Eigen::Vector4i(std::min(b[0], c), std::min(b[1], r), std::max(b[2], c), std::max(b[3], r));
-      ImageCut& k = cut[m[c]];
+      Extent& e = extents[m[c]];
+      Eigen::Vector4i& b = e.bounds;
+      if (++e.area == 1) {
+        b = Eigen::Vector4i(c, r, c, r);
+      } else {  // rows come in order: the first row is the top one, the current row the bottom one
+        b[0] = std::min(b[0], c);
+        b[2] = std::max(b[2], c);
+        b[3] = r;
+      }
+      ImageCut& k = e.cut;
       k.top |= top;
       k.bottom |= bottom;
       k.left |= c <= border;
@@ -218,9 +228,9 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     }
   }
   std::unordered_map<int32_t, int> stride;
-  for (const auto& [label, a] : area) {
+  for (const auto& [label, e] : extents) {
     int s = options_.grid_step_px;
-    while (static_cast<double>(a) / (static_cast<double>(s) * s) > options_.max_points_per_object) ++s;
+    while (static_cast<double>(e.area) / (static_cast<double>(s) * s) > options_.max_points_per_object) ++s;
     stride[label] = s;
   }
   std::map<ObjectId, std::vector<Sample>> raw;
@@ -246,7 +256,7 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
   for (const auto& [pair, sides] : touches) {
     const auto self = median_depth.find(pair.first), other = median_depth.find(pair.second);
     if (self == median_depth.end() || other == median_depth.end() || !(other->second < self->second)) continue;
-    ImageCut& k = cut[pair.first];
+    ImageCut& k = extents.at(pair.first).cut;
     k.top |= sides[kTop];
     k.bottom |= sides[kBottom];
     k.left |= sides[kLeft];
@@ -265,8 +275,9 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
                                    options_.max_depth_band_m);
     ObjectSamples o;
     o.band = {z_med - band, z_med + band};
-    o.cut = cut[static_cast<int32_t>(id.value())];
-    o.image_box = bounds.at(static_cast<int32_t>(id.value())).cast<double>() + Eigen::Vector4d(-0.5, -0.5, 0.5, 0.5);
+    const Extent& e = extents.at(static_cast<int32_t>(id.value()));
+    o.cut = e.cut;
+    o.image_box = e.bounds.cast<double>() + Eigen::Vector4d(-0.5, -0.5, 0.5, 0.5);
     for (const Sample& s : samples) {
       if (o.band.Contains(s.z)) o.samples.push_back(s);
     }
@@ -321,16 +332,15 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
     p_prev[i] = camera_.Unproject(points[i].uv_prev, points[i].depth_prev);
     p_cur[i] = camera_.Unproject(points[i].uv_cur, points[i].depth_cur);
   }
-  std::vector<double> chi2_of_inliers;  // of the last inliers_of
-  auto inliers_of = [&](const SE3d& T) {
+  // The inliers of T, and with `chi2` their scene-flow chi2 under it.
+  auto inliers_of = [&](const SE3d& T, std::vector<double>* chi2 = nullptr) {
     std::vector<int> in;
-    chi2_of_inliers.clear();
+    if (chi2) chi2->clear();
     for (int i = 0; i < n; ++i) {
-      const double chi2 = perception::SceneFlowResidual(points[i], camera_, T, options_.noise).chi2;
-      if (chi2 <= threshold) {
-        in.push_back(i);
-        chi2_of_inliers.push_back(chi2);
-      }
+      const double c = perception::SceneFlowResidual(points[i], camera_, T, options_.noise).chi2;
+      if (c > threshold) continue;
+      in.push_back(i);
+      if (chi2) chi2->push_back(c);
     }
     return in;
   };
@@ -376,7 +386,7 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
   for (int round = 0; round < 3; ++round) {
     T_best = perception::RefineRigidMotion(points, best, camera_, options_.noise, T_best,
                                            options_.refine_iterations);
-    std::vector<int> in = inliers_of(T_best);
+    std::vector<int> in = inliers_of(T_best, inlier_chi2);
     if (!enough(in)) return std::nullopt;
     const bool same = in == best;
     best = std::move(in);
@@ -385,8 +395,7 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
   double sq = 0.0;
   for (int i : best) sq += (p_cur[i] - T_best * p_prev[i]).squaredNorm();
   *rmse_m = std::sqrt(sq / static_cast<double>(best.size()));
-  *inliers = std::move(best);
-  *inlier_chi2 = std::move(chi2_of_inliers);  // the refinement loop ends on inliers_of(T_best)
+  *inliers = std::move(best);  // inlier_chi2 holds their chi2: the refinement loop ends on inliers_of(T_best)
   return T_best;
 }
 
