@@ -7,6 +7,7 @@
 #include <set>
 
 #include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
 
 #include "dynoflow/flow/dense_flow.h"
 #include "dynoflow/perception/motion_segmentation.h"
@@ -112,8 +113,14 @@ std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat
     SeedInstancePoints(prev_interior_);
     flow::PointTrackerOptions follow = follow_;
     follow.backward_flow = follow.backward_flow && !flow_bw.empty();
-    for (const InstancePoint& p : points_) {
-      const flow::FollowResult r = flow::FollowFlow(prev_grey_, grey, p.uv, flow_fw, flow_bw, follow);
+    // Each point is followed on its own: in parallel, kept in order.
+    std::vector<flow::FollowResult> followed(points_.size());
+    tbb::parallel_for(size_t{0}, points_.size(), [&](size_t i) {
+      followed[i] = flow::FollowFlow(prev_grey_, grey, points_[i].uv, flow_fw, flow_bw, follow);
+    });
+    for (size_t i = 0; i < points_.size(); ++i) {
+      const InstancePoint& p = points_[i];
+      const flow::FollowResult& r = followed[i];
       if (r.outcome != flow::FollowOutcome::kTracked) continue;
       const int x = static_cast<int>(std::lround(r.uv.x())), y = static_cast<int>(std::lround(r.uv.y()));
       if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows || mask.at<int>(y, x) != p.object) continue;
@@ -194,6 +201,29 @@ BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const In
   return b;
 }
 
+cv::Range ObjectStage::InstanceRows(const cv::Mat& mask) {
+  const cv::Rect bounds = cv::boundingRect(mask > 0);
+  return cv::Range(bounds.y, bounds.y + bounds.height);
+}
+
+void ObjectStage::PrefetchDepth(const io::FrameInput& frame, const cv::Mat& instance_hint) {
+  if (prefetch_.valid()) prefetch_.wait();  // one matching at a time: the matcher keeps its buffers
+  prefetch_ = {};
+  if (mode_ != odometry::OdometryMode::kStereo || !depth_.available() || instance_hint.empty()) return;
+  prefetch_frame_ = frame.id;
+  prefetch_rows_ = InstanceRows(instance_hint);
+  // The task holds its own headers of the images (reference-counted, never written).
+  prefetch_ = std::async(std::launch::async, [this, frame, rows = prefetch_rows_] { return depth_.Compute(frame, rows); });
+}
+
+cv::Mat ObjectStage::Depth(const io::FrameInput& frame, cv::Range rows) {
+  if (prefetch_.valid()) {
+    cv::Mat depth = prefetch_.get();
+    if (prefetch_frame_ == frame.id && prefetch_rows_ == rows) return depth;
+  }
+  return depth_.Compute(frame, rows);
+}
+
 ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input input, TimingStats& timings) {
   Output out;
   out.T_w_c = input.T_w_c;
@@ -233,8 +263,7 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
   {
     ScopedTimer timer(timings, "object_depth");
     // Depth is needed on the instances only: stereo matching is limited to the rows they span.
-    const cv::Rect bounds = cv::boundingRect(input.instance_mask > 0);
-    estimator_input.depth = depth_.Compute(frame, cv::Range(bounds.y, bounds.y + bounds.height));
+    estimator_input.depth = Depth(frame, InstanceRows(input.instance_mask));
   }
   {
     ScopedTimer timer(timings, "objects");

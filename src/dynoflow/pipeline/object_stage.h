@@ -10,6 +10,7 @@
 // bundle adjustment (pipeline/object_backend.h), whose refined camera and object poses are written.
 // Collects the rows of object_trajectories.csv and objects.txt.
 
+#include <future>
 #include <map>
 #include <optional>
 #include <string>
@@ -62,7 +63,15 @@ class ObjectStage {
     geometry::SE3d T_w_c;  // the backend's refined camera pose, else the input's
     bool refined = false;  // the backend solved this frame
   };
-  // One frame. Stages: "object_tracks", "object_depth", "objects", "object_backend".
+  // Starts matching `frame`'s stereo pair on a second thread, on the rows of `instance_hint` (a CV_32S or
+  // CV_8U mask of where the instances are expected, known before the camera tracker runs), so that SGBM
+  // runs while the front end tracks. Process uses the result when its instance mask spans the same rows,
+  // and matches again otherwise: the depth, and so every output, is the same as without the prefetch.
+  // Does nothing unless the stage matches stereo.
+  void PrefetchDepth(const io::FrameInput& frame, const cv::Mat& instance_hint);
+
+  // One frame. Stages: "object_tracks", "object_depth" (the wait for a prefetched depth, or the matching),
+  // "objects", "object_backend".
   Output Process(const io::FrameInput& frame, Input input, TimingStats& timings);
 
   // Moves the rows of each frame by that frame's camera correction C (T_w_o' = C T_w_o, velocities turned
@@ -99,6 +108,11 @@ class ObjectStage {
   optimization::CameraModel BackendModel(const optimization::CameraModel& model,
                                          std::vector<odometry::StaticObservation>& statics) const;
 
+  // The rows of `mask` (CV_32S or CV_8U) that hold an instance.
+  static cv::Range InstanceRows(const cv::Mat& mask);
+  // This frame's depth on `rows`: the prefetched one when it is of this frame and these rows.
+  cv::Mat Depth(const io::FrameInput& frame, cv::Range rows);
+
   // Adds this frame's rows: measured, confirmed objects, and the earlier frames of those just confirmed.
   void Report(const std::vector<tracking::ObjectEstimate>& objects, const geometry::SE3d& T_c_w, int64_t frame_index);
   void AddRow(const tracking::ObjectState& state, const geometry::SE3d& T_c_w, int64_t frame_index);
@@ -121,6 +135,10 @@ class ObjectStage {
   int64_t next_point_id_ = 0;
   std::optional<ObjectBackend> backend_;
   DepthSource depth_;
+  // PrefetchDepth's matching, of frame prefetch_frame_ on rows prefetch_rows_; invalid when none is pending.
+  std::future<cv::Mat> prefetch_;
+  FrameId prefetch_frame_;
+  cv::Range prefetch_rows_;
   std::optional<tracking::ObjectEstimator> estimator_;
   std::optional<tracking::MonocularObjectEstimator> monocular_;  // monocular input: boxes and the ground
   std::vector<io::ObjectTrajectoryRow> trajectories_;
