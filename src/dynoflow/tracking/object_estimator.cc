@@ -12,6 +12,7 @@
 
 #include <opencv2/flann/dist.h>
 #include <opencv2/flann/kdtree_single_index.h>
+#include <tbb/parallel_for.h>
 
 #include "dynoflow/common/check.h"
 #include "dynoflow/geometry/align.h"
@@ -322,8 +323,8 @@ std::map<ObjectId, std::vector<PointCorrespondence>> ObjectEstimator::Correspond
 }
 
 std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorrespondence>& points,
-                                                    std::vector<int>* inliers, std::vector<double>* inlier_chi2,
-                                                    double* rmse_m) {
+                                                    uint64_t stream, std::vector<int>* inliers,
+                                                    std::vector<double>* inlier_chi2, double* rmse_m) const {
   const int n = static_cast<int>(points.size());
   if (n < options_.min_inliers) return std::nullopt;
   const double threshold = perception::ChiSquareQuantile(options_.inlier_probability, 3);
@@ -353,8 +354,7 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
     return Align(src, dst);
   };
 
-  // A fresh stream per RANSAC run, so that results depend only on the seed and the order of the calls.
-  std::mt19937_64 rng(options_.seed * 0x9E3779B97F4A7C15ULL + rng_state_++);
+  std::mt19937_64 rng(options_.seed * 0x9E3779B97F4A7C15ULL + stream);
   std::uniform_int_distribution<int> pick(0, n - 1);
   std::vector<int> best;
   SE3d T_best;
@@ -709,6 +709,115 @@ ObjectEstimate ObjectEstimator::MakeEstimate(const Track& track, const SE3d& T_w
   return e;
 }
 
+ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamples& samples,
+                                                  const std::vector<PointCorrespondence>& corr,
+                                                  const ObjectFrameInput& frame, Track* existing,
+                                                  uint64_t stream) const {
+  Measured result;
+  std::vector<Vector3d> p_c;
+  p_c.reserve(samples.samples.size());
+  for (const Sample& s : samples.samples) p_c.push_back(camera_.Unproject(s.uv, s.z));
+  const auto cls_it = frame.classes.find(id);
+  const io::ObjectClass cls = cls_it != frame.classes.end() ? cls_it->second : io::ObjectClass::kUnknown;
+
+  ObjectObservation observation = ObjectObservation::kNew;
+  std::optional<SE3d> H_w;
+  int num_inliers = 0;
+  double rmse = 0.0;
+  if (existing) {
+    Track& track = *existing;
+    if (cls != io::ObjectClass::kUnknown) track.cls = cls;
+    std::optional<SE3d> T_w_b_new;
+    if (track.lost_frames == 0) {
+      std::vector<int> inliers;
+      std::vector<double> inlier_chi2;
+      if (const auto T_cur_prev = EstimateMotion(corr, stream, &inliers, &inlier_chi2, &rmse)) {
+        num_inliers = static_cast<int>(inliers.size());
+        const SE3d T_static = frame.T_w_c.inverse() * prev_T_w_c_;
+        if (HoldStationary(track, MotionLikelihoodRatio(corr, inliers, inlier_chi2, T_static))) {
+          H_w = SE3d();
+        } else {
+          H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();
+          if (options_.planar_motion) {
+            H_w = PlanarMotion(*H_w, track.T_w_b.so3() * track.up_b, corr, inliers, prev_T_w_c_, frame.T_w_c);
+          }
+        }
+        T_w_b_new = *H_w * track.T_w_b;
+        observation = ObjectObservation::kTracked;
+      }
+    }
+    if (!T_w_b_new) {
+      const SE3d T_w_b_pred = track.filter.PredictPose(frame.t_ns);
+      if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
+        T_w_b_new = frame.T_w_c * T_b_c->inverse();
+        observation = ObjectObservation::kRefound;
+        if (track.lost_frames == 0) H_w = *T_w_b_new * track.T_w_b.inverse();
+      }
+    }
+    bool restart_filter = false;
+    if (T_w_b_new) {
+      const double dt = NsToSeconds(frame.t_ns - prev_t_ns_) * (1 + track.lost_frames);
+      const double max_rate =
+          io::IsVehicle(track.cls) ? options_.max_vehicle_turn_rate_rad_s : options_.max_turn_rate_rad_s;
+      if ((track.T_w_b.so3().inverse() * T_w_b_new->so3()).Angle() > max_rate * dt) {
+        T_w_b_new.reset();
+      } else if (options_.motion_gate_chi2 > 0.0 && track.frames_measured >= options_.gate_after_frames &&
+                 track.filter.InnovationChi2(*T_w_b_new, frame.t_ns) > options_.motion_gate_chi2) {
+        if (++track.gate_rejections <= options_.gate_reset_frames) {
+          T_w_b_new.reset();
+        } else {
+          restart_filter = true;
+        }
+      }
+    }
+    if (T_w_b_new && !restart_filter) track.gate_rejections = 0;
+    if (T_w_b_new) {
+      track.displacement_b += (track.T_w_b.inverse() * *T_w_b_new).translation();
+      track.T_w_b = *T_w_b_new;
+      AddToModel(track, p_c, frame.T_w_c);
+      ++track.frames_measured;
+      track.lost_frames = 0;
+      if (restart_filter) {
+        track.filter.Initialize(track.T_w_b, frame.t_ns);
+        track.gate_rejections = 0;
+      } else {
+        // The pose is as good as the depth of its inliers: sigma_z / sqrt(n) in translation, over the
+        // box's half length in rotation (RGB-D people at 3 m: a millimetre; SGBM cars at 30 m: 0.1 m).
+        const double distance = (frame.T_w_c.inverse() * track.T_w_b * track.T_b_o).translation().norm();
+        const double sigma_t = std::max(options_.noise.DepthSigma(distance), 1e-4) /
+                               std::sqrt(static_cast<double>(std::max(num_inliers, 1)));
+        const double sigma_r = sigma_t / std::max(0.5 * track.size.head<2>().maxCoeff(), 0.1);
+        Vector6d sigma;
+        sigma << sigma_t, sigma_t, sigma_t, sigma_r, sigma_r, sigma_r;
+        track.filter.Update(track.T_w_b, frame.t_ns, Matrix6d(sigma.cwiseProduct(sigma).asDiagonal()));
+      }
+      UpdateBox(track, frame.T_w_c, samples.cut);
+    } else {
+      // Seen, but neither tracked nor aligned to its model: predicted like a lost object.
+      return result;
+    }
+  }
+  Track* track = existing;
+  if (!track) {
+    result.created = NewTrack(id, cls, p_c, frame.T_w_c, frame.t_ns, samples.cut);
+    track = &*result.created;
+  }
+  const SE3d T_w_b_out = options_.smooth_pose ? track->filter.T_w_o() : track->T_w_b;
+  ObjectEstimate e = MakeEstimate(*track, T_w_b_out, frame.t_ns, observation);
+  if (!samples.cut.any()) e.image_box = samples.image_box;
+  e.num_points = static_cast<int>(p_c.size());
+  e.num_correspondences = static_cast<int>(corr.size());
+  e.num_inliers = num_inliers;
+  e.rmse_m = rmse;
+  if (H_w && track->last_T_w_o) {
+    e.H_w = H_w;
+    e.motion_o = track->last_T_w_o->inverse() * *H_w * *track->last_T_w_o;
+  }
+  track->last_T_w_o = e.state.T_w_o;
+  result.estimate = std::move(e);
+  return result;
+}
+
 std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& frame) {
   const cv::Size size(camera_.width, camera_.height);
   DYNOFLOW_CHECK(frame.instance_mask.type() == CV_32SC1 && frame.instance_mask.size() == size)
@@ -722,113 +831,42 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
   const std::map<ObjectId, ObjectSamples> cur = SampleObjects(frame.instance_mask, frame.depth);
   std::map<ObjectId, std::vector<PointCorrespondence>> correspondences = Correspondences(frame, cur);
 
+  // The instances are measured independently, in parallel. Each tracked one's RANSAC draws from its own
+  // stream, numbered in id order as the instances were measured one after another.
+  struct Work {
+    ObjectId id;
+    const ObjectSamples* samples = nullptr;
+    const std::vector<PointCorrespondence>* correspondences = nullptr;
+    Track* track = nullptr;  // nullptr: a new object
+    uint64_t stream = 0;
+    Measured result;
+  };
+  std::vector<Work> work;
+  work.reserve(cur.size());
+  for (const auto& [id, samples] : cur) {
+    Work& w = work.emplace_back();
+    w.id = id;
+    w.samples = &samples;
+    w.correspondences = &correspondences[id];
+    if (const auto it = tracks_.find(id); it != tracks_.end()) {
+      w.track = &it->second;
+      if (w.track->lost_frames == 0 && static_cast<int>(w.correspondences->size()) >= options_.min_inliers) {
+        w.stream = rng_state_++;
+      }
+    }
+  }
+  tbb::parallel_for(size_t{0}, work.size(), [&](size_t i) {
+    Work& w = work[i];
+    w.result = Measure(w.id, *w.samples, *w.correspondences, frame, w.track, w.stream);
+  });
+
   std::vector<ObjectEstimate> out;
   std::set<ObjectId> measured;
-  for (const auto& [id, samples] : cur) {
-    std::vector<Vector3d> p_c;
-    p_c.reserve(samples.samples.size());
-    for (const Sample& s : samples.samples) p_c.push_back(camera_.Unproject(s.uv, s.z));
-    const auto cls_it = frame.classes.find(id);
-    const io::ObjectClass cls = cls_it != frame.classes.end() ? cls_it->second : io::ObjectClass::kUnknown;
-
-    auto it = tracks_.find(id);
-    ObjectObservation observation = ObjectObservation::kNew;
-    std::optional<SE3d> H_w;
-    int num_inliers = 0;
-    double rmse = 0.0;
-    const std::vector<PointCorrespondence>& corr = correspondences[id];
-    if (it != tracks_.end()) {
-      Track& track = it->second;
-      if (cls != io::ObjectClass::kUnknown) track.cls = cls;
-      std::optional<SE3d> T_w_b_new;
-      if (track.lost_frames == 0) {
-        std::vector<int> inliers;
-        std::vector<double> inlier_chi2;
-        if (const auto T_cur_prev = EstimateMotion(corr, &inliers, &inlier_chi2, &rmse)) {
-          num_inliers = static_cast<int>(inliers.size());
-          const SE3d T_static = frame.T_w_c.inverse() * prev_T_w_c_;
-          if (HoldStationary(track, MotionLikelihoodRatio(corr, inliers, inlier_chi2, T_static))) {
-            H_w = SE3d();
-          } else {
-            H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();
-            if (options_.planar_motion) {
-              H_w = PlanarMotion(*H_w, track.T_w_b.so3() * track.up_b, corr, inliers, prev_T_w_c_, frame.T_w_c);
-            }
-          }
-          T_w_b_new = *H_w * track.T_w_b;
-          observation = ObjectObservation::kTracked;
-        }
-      }
-      if (!T_w_b_new) {
-        const SE3d T_w_b_pred = track.filter.PredictPose(frame.t_ns);
-        if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
-          T_w_b_new = frame.T_w_c * T_b_c->inverse();
-          observation = ObjectObservation::kRefound;
-          if (track.lost_frames == 0) H_w = *T_w_b_new * track.T_w_b.inverse();
-        }
-      }
-      bool restart_filter = false;
-      if (T_w_b_new) {
-        const double dt = NsToSeconds(frame.t_ns - prev_t_ns_) * (1 + track.lost_frames);
-        const double max_rate =
-            io::IsVehicle(track.cls) ? options_.max_vehicle_turn_rate_rad_s : options_.max_turn_rate_rad_s;
-        if ((track.T_w_b.so3().inverse() * T_w_b_new->so3()).Angle() > max_rate * dt) {
-          T_w_b_new.reset();
-        } else if (options_.motion_gate_chi2 > 0.0 && track.frames_measured >= options_.gate_after_frames &&
-                   track.filter.InnovationChi2(*T_w_b_new, frame.t_ns) > options_.motion_gate_chi2) {
-          if (++track.gate_rejections <= options_.gate_reset_frames) {
-            T_w_b_new.reset();
-          } else {
-            restart_filter = true;
-          }
-        }
-      }
-      if (T_w_b_new && !restart_filter) track.gate_rejections = 0;
-      if (T_w_b_new) {
-        track.displacement_b += (track.T_w_b.inverse() * *T_w_b_new).translation();
-        track.T_w_b = *T_w_b_new;
-        AddToModel(track, p_c, frame.T_w_c);
-        ++track.frames_measured;
-        track.lost_frames = 0;
-        if (restart_filter) {
-          track.filter.Initialize(track.T_w_b, frame.t_ns);
-          track.gate_rejections = 0;
-        } else {
-          // The pose is as good as the depth of its inliers: sigma_z / sqrt(n) in translation, over the
-          // box's half length in rotation (RGB-D people at 3 m: a millimetre; SGBM cars at 30 m: 0.1 m).
-          const double distance = (frame.T_w_c.inverse() * track.T_w_b * track.T_b_o).translation().norm();
-          const double sigma_t = std::max(options_.noise.DepthSigma(distance), 1e-4) /
-                                 std::sqrt(static_cast<double>(std::max(num_inliers, 1)));
-          const double sigma_r = sigma_t / std::max(0.5 * track.size.head<2>().maxCoeff(), 0.1);
-          Vector6d sigma;
-          sigma << sigma_t, sigma_t, sigma_t, sigma_r, sigma_r, sigma_r;
-          track.filter.Update(track.T_w_b, frame.t_ns, Matrix6d(sigma.cwiseProduct(sigma).asDiagonal()));
-        }
-        UpdateBox(track, frame.T_w_c, samples.cut);
-      } else {
-        // Seen, but neither tracked nor aligned to its model: predicted like a lost object (below).
-        continue;
-      }
-    }
-    if (it == tracks_.end()) {
-      it = tracks_.emplace(id, NewTrack(id, cls, p_c, frame.T_w_c, frame.t_ns, samples.cut)).first;
-      observation = ObjectObservation::kNew;
-    }
-    Track& track = it->second;
-    const SE3d T_w_b_out = options_.smooth_pose ? track.filter.T_w_o() : track.T_w_b;
-    ObjectEstimate e = MakeEstimate(track, T_w_b_out, frame.t_ns, observation);
-    if (!samples.cut.any()) e.image_box = samples.image_box;
-    e.num_points = static_cast<int>(p_c.size());
-    e.num_correspondences = static_cast<int>(corr.size());
-    e.num_inliers = num_inliers;
-    e.rmse_m = rmse;
-    if (H_w && track.last_T_w_o) {
-      e.H_w = H_w;
-      e.motion_o = track.last_T_w_o->inverse() * *H_w * *track.last_T_w_o;
-    }
-    track.last_T_w_o = e.state.T_w_o;
-    measured.insert(id);
-    out.push_back(std::move(e));
+  for (Work& w : work) {
+    if (!w.result.estimate) continue;
+    if (w.result.created) tracks_.emplace(w.id, std::move(*w.result.created));
+    measured.insert(w.id);
+    out.push_back(std::move(*w.result.estimate));
   }
 
   // Objects not measured in this frame: predicted, and dropped after max_lost_frames.

@@ -271,15 +271,29 @@ class ObjectEstimator {
     std::optional<geometry::SE3d> last_T_w_o;  // output pose of the previous frame
   };
 
+  // One instance of the frame measured: its estimate (none when it was seen but neither tracked nor
+  // aligned to its model), and the track of a new object.
+  struct Measured {
+    std::optional<ObjectEstimate> estimate;
+    std::optional<Track> created;
+  };
+  // Measures instance `id` (its samples and correspondences with the previous frame) against its track
+  // `existing`, which it updates, or starts a track when `existing` is nullptr. `stream`: EstimateMotion's.
+  // Touches no other track: instances are measured in parallel.
+  Measured Measure(ObjectId id, const ObjectSamples& samples,
+                   const std::vector<perception::PointCorrespondence>& correspondences, const ObjectFrameInput& frame,
+                   Track* existing, uint64_t stream) const;
+
   std::map<ObjectId, ObjectSamples> SampleObjects(const cv::Mat& mask, const cv::Mat& depth) const;
   // 3D-3D correspondences previous -> current frame per object id (both ends on the id and in its band).
   std::map<ObjectId, std::vector<perception::PointCorrespondence>> Correspondences(
       const ObjectFrameInput& frame, const std::map<ObjectId, ObjectSamples>& cur) const;
   // Camera-frame motion p_cur = T * p_prev by RANSAC + refinement; nullopt with too few inliers. With the
   // inliers, their scene-flow chi2 under T.
+  // The RANSAC samples are drawn from random stream `stream` of the seed.
   std::optional<geometry::SE3d> EstimateMotion(const std::vector<perception::PointCorrespondence>& points,
-                                               std::vector<int>* inliers, std::vector<double>* inlier_chi2,
-                                               double* rmse_m);
+                                               uint64_t stream, std::vector<int>* inliers,
+                                               std::vector<double>* inlier_chi2, double* rmse_m) const;
   // The evidence that the inliers moved as measured (their chi2 under the motion) rather than not at all
   // (the camera's motion T_static): the likelihood ratio of ObjectEstimatorOptions::hold_stationary.
   double MotionLikelihoodRatio(const std::vector<perception::PointCorrespondence>& points,
@@ -322,7 +336,7 @@ class ObjectEstimator {
   geometry::PinholeCamera camera_;
   ObjectEstimatorOptions options_;
   std::map<ObjectId, Track> tracks_;
-  uint64_t rng_state_ = 0;  // advanced per RANSAC run
+  uint64_t rng_state_ = 0;  // the next RANSAC run's random stream
 
   // The previous frame.
   bool has_prev_ = false;
