@@ -177,9 +177,10 @@ cv::Mat ReadFlo(const std::filesystem::path& file) {
   cv::Mat flow(h, w, CV_32FC2);
   in.read(reinterpret_cast<char*>(flow.data), 8ll * w * h);
   if (!in) throw InputError(file, "truncated .flo data");
-  for (auto it = flow.begin<cv::Vec2f>(); it != flow.end<cv::Vec2f>(); ++it) {
-    if (std::abs((*it)[0]) >= kFloUnknown || std::abs((*it)[1]) >= kFloUnknown) {
-      *it = cv::Vec2f(std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::quiet_NaN());
+  cv::Vec2f* v = flow.ptr<cv::Vec2f>();  // continuous: a pointer walk, not a cv::MatIterator (5x slower here)
+  for (const cv::Vec2f* end = v + flow.total(); v != end; ++v) {
+    if (std::abs((*v)[0]) >= kFloUnknown || std::abs((*v)[1]) >= kFloUnknown) {
+      *v = cv::Vec2f(std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::quiet_NaN());
     }
   }
   return flow;
