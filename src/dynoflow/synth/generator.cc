@@ -56,8 +56,8 @@ Status SynthOptions::Validate() const {
 }
 
 const std::vector<std::string>& PresetNames() {
-  static const std::vector<std::string> kNames{"driving",       "driving_static", "indoor",
-                                               "indoor_static", "aerial",         "aerial_static"};
+  static const std::vector<std::string> kNames{"driving", "driving_static", "junction", "junction_static",
+                                               "indoor",  "indoor_static",  "aerial",   "aerial_static"};
   return kNames;
 }
 

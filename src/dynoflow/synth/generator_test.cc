@@ -265,8 +265,8 @@ TEST_P(GroundTruth, WarpingTheNextFrameByTheFlowReproducesTheFrame) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, GroundTruth,
-                         ::testing::Values(PresetFrame{"driving", 80, 68}, PresetFrame{"indoor", 80, 40},
-                                           PresetFrame{"aerial", 80, 40}),
+                         ::testing::Values(PresetFrame{"driving", 80, 68}, PresetFrame{"junction", 100, 46},
+                                           PresetFrame{"indoor", 80, 40}, PresetFrame{"aerial", 80, 40}),
                          [](const auto& info) { return info.param.preset; });
 
 TEST(SceneGenerator, RightImageIsTheLeftShiftedByDisparity) {
@@ -436,7 +436,8 @@ TEST(Presets, Sensors) {
     double rate, fx, baseline, depth_scale;
   };
   for (const Expected& e :
-       {Expected{"driving", 1242, 375, 1, 10, 718.856, 0.54, 256}, Expected{"indoor", 640, 480, 3, 30, 525, 0, 5000},
+       {Expected{"driving", 1242, 375, 1, 10, 718.856, 0.54, 256}, Expected{"junction", 1242, 375, 1, 10, 718.856, 0.54, 256},
+        Expected{"indoor", 640, 480, 3, 30, 525, 0, 5000},
         Expected{"aerial", 752, 480, 1, 20, 458, 0.11, 1000}}) {
     for (const std::string& name : {e.preset, e.preset + "_static"}) {
       const SceneGenerator g(Options(name, 4));
@@ -512,6 +513,14 @@ TEST(Presets, MoversCoverTheImageAndOccludeEachOther) {
     EXPECT_GE(a.frames_with_mover_occlusion, 2);
   }
   {
+    // The junction's movers dominate the view: the bus alone covers more than half of it.
+    Activity a = Scan(SceneGenerator(Options("junction", 100)), 2);
+    EXPECT_GE(a.peak_coverage, 0.50);
+    EXPECT_GE(a.moving_ids.size(), 4u);
+    EXPECT_EQ(a.moving_by_class[io::ObjectClass::kBus].size(), 1u);
+    EXPECT_GE(a.frames_with_mover_occlusion, 2);
+  }
+  {
     Activity a = Scan(SceneGenerator(Options("indoor", 100)), 3);
     EXPECT_GE(a.peak_coverage, 0.20);
     EXPECT_GE(a.moving_by_class[io::ObjectClass::kPedestrian].size(), 3u);
@@ -534,7 +543,7 @@ TEST(Presets, DrivingMoversRepeatEveryEpisodeWithNewIds) {
 }
 
 TEST(Presets, StaticVariantsKeepTheWorldWithoutMovers) {
-  for (const std::string& base : std::vector<std::string>{"driving", "indoor", "aerial"}) {
+  for (const std::string& base : std::vector<std::string>{"driving", "junction", "indoor", "aerial"}) {
     const SceneGenerator dynamic(Options(base, 80, 1.0)), still(Options(base + "_static", 80, 1.0));
     int parked = 0;
     for (const auto& o : still.Objects()) {
@@ -547,7 +556,7 @@ TEST(Presets, StaticVariantsKeepTheWorldWithoutMovers) {
     }
     EXPECT_GE(movers.size(), 3u) << base;
     EXPECT_EQ(parked + static_cast<int>(movers.size()), static_cast<int>(dynamic.Objects().size())) << base;
-    if (base == "driving") {
+    if (base == "driving" || base == "junction") {
       EXPECT_GE(parked, 10);
     }
     for (int k : {0, 40, 70}) {

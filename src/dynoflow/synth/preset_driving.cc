@@ -310,9 +310,8 @@ void AddEpisodeMovers(SceneBuilder& b, const MoverLooks& looks, double t_e, doub
   }
 }
 
-}  // namespace
-
-Preset BuildDriving(bool with_movers, uint64_t seed, int frames) {
+// The KITTI-like grey stereo camera of both street presets (their rig trajectory and scene are left empty).
+Preset KittiLikeRig() {
   Preset p;
   p.camera.width = 1242;
   p.camera.height = 375;
@@ -324,6 +323,92 @@ Preset BuildDriving(bool with_movers, uint64_t seed, int frames) {
   p.max_depth_m = 200.0;
   p.depth_scale = 256.0;
   p.colour = false;
+  return p;
+}
+
+// The junction's rig: the driving rig's shakes, straight down the lane at 8 m/s, creeping at ~0.4 m/s
+// from 3.5 to 6.5 s (four overlapping speed dips make a flat bottom) while the traffic crosses.
+RigTrajectory JunctionRig() {
+  RigTrajectory rig = DrivingRig(0);
+  rig.z = Signal();
+  rig.z.Linear(8.0);
+  for (double centre : {3.5, 4.5, 5.5, 6.5}) rig.z.GaussianDip(5.35, centre, 0.8);
+  rig.x = Signal();
+  return rig;
+}
+
+// Traffic across the junction at z_c while the camera waits at z_s (both world z), as times of the
+// junction preset (s): the bus fills up to ~60 % of the image as it passes 10 m ahead.
+void AddJunctionMovers(SceneBuilder& b, Rng& rng, const MoverLooks& looks, double z_s, double z_c) {
+  const Scene& s = b.scene();
+  constexpr double kSideStart = 45.0;  // out of sight down the cross street
+  const double near_lane = z_c - kLaneOffset, far_lane = z_c + kLaneOffset;
+  // The bus carries advertising on its sides.
+  CarLook bus = AddCarLook(b, rng, cv::Scalar(40, 140, 200));
+  bus.body_side = b.Texture(textures::PosterWall(rng, cv::Size(1024, 256), cv::Scalar(40, 140, 200), 6));
+  bus.cabin_side = b.Texture(textures::PosterWall(rng, cv::Size(1024, 256), cv::Scalar(40, 140, 200), 6));
+  // A mover along `path` at `speed` whose arclength is `s_at` at time `t_at`, in the scene until `to`.
+  auto add = [&](SceneObject obj, PlanarPath path, double speed, double s_at, double t_at, double to) {
+    SpeedProfile profile(t_at - s_at / speed, 0.0, speed);
+    profile.Hold(to - profile.StartTime());
+    obj.mover = true;
+    obj.active_from = profile.StartTime();
+    obj.active_to = to;
+    obj.pose = PathPose(std::move(path), profile, -obj.size.z() / 2, 0.0);
+    b.AddObject(std::move(obj));
+  };
+  {  // Bus: left to right in the near lane, its centre ahead of the camera at 5.0 s.
+    PlanarPath path({-kSideStart, near_lane}, M_PI / 2);
+    path.Straight(2.0 * kSideStart);
+    add(MakeCar(s, bus, Eigen::Vector3d(12.0, 2.55, 3.4), io::ObjectClass::kBus), path, 7.0, kSideStart, 5.0,
+        5.0 + kSideStart / 7.0);
+  }
+  {  // Van: right to left in the far lane, ahead of the camera at 4.4 s, half hidden by the bus.
+    PlanarPath path({kSideStart, far_lane}, -M_PI / 2);
+    path.Straight(2.0 * kSideStart);
+    add(MakeCar(s, looks.b, Eigen::Vector3d(5.2, 2.0, 2.4), io::ObjectClass::kVan), path, 8.0, kSideStart, 4.4,
+        4.4 + kSideStart / 8.0);
+  }
+  {  // Car E: behind the bus in the near lane (3 m gap), ahead of the camera at 6.46 s.
+    PlanarPath path({-kSideStart, near_lane}, M_PI / 2);
+    path.Straight(2.0 * kSideStart);
+    add(MakeCar(s, looks.a, Eigen::Vector3d(4.4, 1.8, 1.5)), path, 7.0, kSideStart, 6.46, 6.46 + kSideStart / 7.0);
+  }
+  {  // Car F: behind the van in the far lane, turns left into the oncoming lane and passes the camera.
+    const double turn_x = -3.6 + 5.0;  // a left turn of radius 5 m ends in the oncoming lane's centre
+    PlanarPath path({kSideStart, far_lane}, -M_PI / 2);
+    path.Straight(kSideStart - turn_x).Arc(5.0, -M_PI / 2).Straight(300.0);
+    const double s_passing = (kSideStart - turn_x) + 5.0 * M_PI / 2 + (far_lane - 5.0 - z_s);
+    add(MakeCar(s, looks.d, Eigen::Vector3d(4.5, 1.8, 1.5)), path, 8.0, s_passing, 8.6, 8.6 + 40.0 / 8.0);
+  }
+}
+
+}  // namespace
+
+Preset BuildJunction(bool with_movers, uint64_t seed, int frames) {
+  Preset p = KittiLikeRig();
+  p.rig = JunctionRig();
+  const double duration_s = (frames - 1) / p.rate_hz;
+  const double z_s = p.rig.z.Eval(5.0).f;   // where the camera waits
+  const double z_c = z_s + 10.0 + kLaneOffset;  // the cross street: its near lane 10 m ahead
+
+  SceneBuilder b(!p.colour);
+  Rng tex_rng(MixSeed(seed, kWorldTextures)), layout(MixSeed(seed, kLayout)), mover_rng(MixSeed(seed, kMoverTextures));
+  const WorldTextures tex = MakeWorldTextures(b, tex_rng);
+  b.scene().sky_texture = tex.sky;
+  const std::vector<double> side_streets{z_c};
+  const double z_min = -60.0;
+  const double z_max = std::max(p.rig.z.Eval(duration_s).f + 250.0, z_c + 100.0);
+  AddStreet(b, layout, tex, z_min, z_max, side_streets);
+  AddClutter(b, layout, tex, z_min, z_max, side_streets);
+  AddParkedCars(b, layout, tex, z_min, z_max, side_streets);
+  if (with_movers) AddJunctionMovers(b, mover_rng, MakeMoverLooks(b, mover_rng), z_s, z_c);
+  p.scene = std::move(b.scene());
+  return p;
+}
+
+Preset BuildDriving(bool with_movers, uint64_t seed, int frames) {
+  Preset p = KittiLikeRig();
   const double duration_s = (frames - 1) / p.rate_hz;
   const int episodes = static_cast<int>(std::ceil(duration_s / kEpisode)) + 1;
   p.rig = DrivingRig(episodes);

@@ -10,6 +10,7 @@ using geometry::SE3d;
 
 Preset BuildPreset(const std::string& base, bool with_movers, uint64_t seed, int frames) {
   if (base == "driving") return internal::BuildDriving(with_movers, seed, frames);
+  if (base == "junction") return internal::BuildJunction(with_movers, seed, frames);
   if (base == "indoor") return internal::BuildIndoor(with_movers, seed);
   DYNOFLOW_CHECK(base == "aerial") << "unknown preset " << base;
   return internal::BuildAerial(with_movers, seed);
@@ -64,7 +65,7 @@ CarLook AddCarLook(SceneBuilder& b, Rng& rng, cv::Scalar paint) {
 }
 
 SceneObject MakeCar(const Scene& scene, const CarLook& look, const Eigen::Vector3d& size, io::ObjectClass cls) {
-  const bool van = cls == io::ObjectClass::kVan;
+  const bool van = cls == io::ObjectClass::kVan || cls == io::ObjectClass::kBus;
   const double l = size.x(), w = size.y(), h = size.z();
   const double body_h = (van ? 0.45 : 0.5) * h, cabin_h = h - body_h;
   const double cabin_l = (van ? 0.78 : 0.55) * l;

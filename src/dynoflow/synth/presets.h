@@ -80,6 +80,9 @@ SceneObject MakePerson(SceneBuilder& b, Rng& rng);
 std::function<geometry::SE3d(double)> PathPose(PlanarPath path, SpeedProfile profile, double y_centre, double t0);
 
 Preset BuildDriving(bool with_movers, uint64_t seed, int frames);
+// The driving street with one junction, where the camera slows almost to a stop while a bus, a van and
+// two cars cross in front of it (the movers dominate the view), then drives on.
+Preset BuildJunction(bool with_movers, uint64_t seed, int frames);
 Preset BuildIndoor(bool with_movers, uint64_t seed);
 Preset BuildAerial(bool with_movers, uint64_t seed);
 
