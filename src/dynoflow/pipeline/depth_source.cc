@@ -74,4 +74,12 @@ cv::Mat DepthSource::Compute(const io::FrameInput& frame, std::optional<cv::Rang
   return depth;
 }
 
+cv::Mat SharedFrameDepth::Get(const io::FrameInput& frame) {
+  if (frame_ != frame.id) {
+    depth_ = source_.Compute(frame);
+    frame_ = frame.id;
+  }
+  return depth_;
+}
+
 }  // namespace dynoflow::pipeline

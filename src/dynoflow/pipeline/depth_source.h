@@ -43,6 +43,22 @@ class DepthSource {
   cv::Ptr<cv::StereoMatcher> stereo_;
 };
 
+// One frame's depth for the stages that need it at the same resolution (a detector's box masks and the
+// static-instance test): matched on the first call for a frame, the same matrix for the later calls for
+// it, so that the frame is matched once. Callers only read the matrix.
+class SharedFrameDepth {
+ public:
+  explicit SharedFrameDepth(DepthSource source) : source_(std::move(source)) {}
+  const DepthSource& source() const { return source_; }
+  // DepthSource::Compute(frame) over all rows; requires source().available().
+  cv::Mat Get(const io::FrameInput& frame);
+
+ private:
+  DepthSource source_;
+  std::optional<FrameId> frame_;
+  cv::Mat depth_;
+};
+
 // The camera of `camera`'s images resized by `scale` (pixel centres stay pixel centres).
 geometry::PinholeCamera ScaledCamera(const geometry::PinholeCamera& camera, double scale);
 

@@ -74,6 +74,20 @@ TEST(DepthSourceTest, StereoDepthOfAPlaneAndOnlyTheRowsAskedFor) {
   EXPECT_EQ(cv::countNonZero(source.Compute(scene.frame, cv::Range(10, 10))), 0);
 }
 
+TEST(DepthSourceTest, SharedFrameDepthMatchesEachFrameOnce) {
+  PlaneScene scene;
+  SharedFrameDepth shared(DepthSource(scene.info, odometry::OdometryMode::kStereo, 0.5));
+  const cv::Mat first = shared.Get(scene.frame);
+  ASSERT_EQ(first.size(), cv::Size(621, 188));
+  EXPECT_EQ(shared.Get(scene.frame).data, first.data);  // the same matrix, not matched again
+  const cv::Mat own = shared.source().Compute(scene.frame);
+  EXPECT_EQ(cv::norm(own, first, cv::NORM_INF), 0.0);
+  scene.frame.id = FrameId(1);
+  const cv::Mat next = shared.Get(scene.frame);
+  EXPECT_NE(next.data, first.data);
+  EXPECT_EQ(cv::norm(next, first, cv::NORM_INF), 0.0);  // the same images: the same depth
+}
+
 TEST(DepthSourceTest, MonocularAndUnrectifiedStereoHaveNoDepth) {
   PlaneScene scene;
   EXPECT_FALSE(DepthSource(scene.info, odometry::OdometryMode::kMono).available());

@@ -60,14 +60,18 @@ class DenseMotionTest {
     cv::Mat depth_prev;  // CV_32F depth of frame k-1 (empty without depth)
   };
 
-  DenseMotionTest(const ClassAgnosticOptions& options, const io::SequenceInfo& info, odometry::OdometryMode mode)
-      : options_(options), depth_(info, mode, options.scale) {
+  // `shared`: the depth at options.scale, when another stage matches it too; else the test's own.
+  DenseMotionTest(const ClassAgnosticOptions& options, const io::SequenceInfo& info, odometry::OdometryMode mode,
+                  std::shared_ptr<SharedFrameDepth> shared = nullptr)
+      : options_(options),
+        depth_(shared ? std::move(shared) : std::make_shared<SharedFrameDepth>(DepthSource(info, mode, options.scale))) {
+    DYNOFLOW_CHECK(depth_->source().scale() == options.scale) << "shared depth at another resolution";
     const double s = options.scale;
     const double flow_sigma = options.flow_sigma_px * s;
-    if (!depth_.available()) {
+    if (!uses_depth()) {
       noise_ = perception::NoiseModel::Monocular(flow_sigma);
     } else if (mode == odometry::OdometryMode::kStereo) {
-      noise_ = perception::NoiseModel::Stereo(flow_sigma, options.disparity_sigma_px * s, depth_.camera().fx,
+      noise_ = perception::NoiseModel::Stereo(flow_sigma, options.disparity_sigma_px * s, camera().fx,
                                               info.stereo->Baseline());
     } else {
       noise_ = perception::NoiseModel::Rgbd(flow_sigma, options.rgbd_k_per_m);
@@ -75,17 +79,17 @@ class DenseMotionTest {
     noise_.flow_sigma_rel = options.flow_sigma_rel;
   }
 
-  bool uses_depth() const { return depth_.available(); }
-  const geometry::PinholeCamera& camera() const { return depth_.camera(); }
-  cv::Size size() const { return cv::Size(depth_.camera().width, depth_.camera().height); }
+  bool uses_depth() const { return depth_->source().available(); }
+  const geometry::PinholeCamera& camera() const { return depth_->source().camera(); }
+  cv::Size size() const { return cv::Size(camera().width, camera().height); }
 
   // Once per frame, after its camera pose: the residuals of the flow from the previous frame; nullopt for
   // the first frame, after a frame without a pose, and without flow.
   std::optional<Result> Update(const io::FrameInput& frame, const MaskObservation& observation, TimingStats& timings) {
     cv::Mat depth;
-    if (depth_.available()) {
+    if (uses_depth()) {
       ScopedTimer timer(timings, "segmentation_depth");
-      depth = depth_.Compute(frame);
+      depth = depth_->Get(frame);
     }
     std::optional<Result> result;
     if (has_prev_ && prev_valid_ && observation.pose_valid && !observation.flow_fw.empty()) {
@@ -133,7 +137,7 @@ class DenseMotionTest {
   }
 
   ClassAgnosticOptions options_;
-  DepthSource depth_;
+  std::shared_ptr<SharedFrameDepth> depth_;
   perception::NoiseModel noise_;
   bool has_prev_ = false;
   bool prev_valid_ = false;
@@ -151,9 +155,10 @@ class DenseMotionTest {
 class StaticInstanceFilter {
  public:
   StaticInstanceFilter(const StaticInstanceOptions& options, const ClassAgnosticOptions& test,
-                       const io::SequenceInfo& info, odometry::OdometryMode mode)
+                       const io::SequenceInfo& info, odometry::OdometryMode mode,
+                       std::shared_ptr<SharedFrameDepth> depth)
       : options_(options),
-        test_(test, info, mode),
+        test_(test, info, mode, std::move(depth)),
         min_pixels_(std::max(1, static_cast<int>(std::lround(options.min_pixels * test.scale * test.scale)))) {}
 
   // `mask` (CV_32S) without the pixels of instances known to be static.
@@ -233,11 +238,13 @@ class DetectorMasks final : public MaskSource {
                 odometry::OdometryMode mode)
       : detector_(perception::CreateDetector(options)), tracker_(TrackerOptionsFor(info)), info_(info) {
     DepthSource depth(info, mode, kScale);
-    if (depth.available()) depth_.emplace(std::move(depth));
+    if (depth.available()) depth_ = std::make_shared<SharedFrameDepth>(std::move(depth));
     box_options_.refine_with_crf = false;  // the CRF's boundary gain is not worth its time per frame here
   }
 
   std::string Name() const override { return "detector (" + detector_->Name() + ")"; }
+  // The depth of the box masks (nullptr without dense depth), for another stage at its resolution.
+  const std::shared_ptr<SharedFrameDepth>& depth() const { return depth_; }
 
   cv::Mat TrackerMask(const io::FrameInput& frame, TimingStats& timings) override {
     std::vector<io::Detection> detections;
@@ -306,7 +313,7 @@ class DetectorMasks final : public MaskSource {
       }
       return mask;
     }
-    const cv::Mat depth = depth_->Compute(frame);
+    const cv::Mat depth = depth_->Get(frame);
     cv::Mat image;
     cv::resize(frame.left, image, depth.size(), 0, 0, cv::INTER_AREA);
     std::vector<std::pair<int, cv::Rect2d>> scaled;
@@ -321,7 +328,7 @@ class DetectorMasks final : public MaskSource {
   std::unique_ptr<perception::Detector> detector_;
   tracking::ByteTracker tracker_;
   io::SequenceInfo info_;
-  std::optional<DepthSource> depth_;
+  std::shared_ptr<SharedFrameDepth> depth_;
   perception::BoxMaskOptions box_options_;
   cv::Mat mask_;  // this frame's, by id (confirmed, tentative and unmatched detections)
   std::unordered_map<int64_t, io::ObjectClass> classes_;  // confirmed ids of this frame
@@ -332,9 +339,11 @@ class DetectorMasks final : public MaskSource {
 // Wraps the dataset or detector source: instances found static are given back to the camera tracker.
 class StaticFilteredMasks final : public MaskSource {
  public:
+  // `depth`: the inner source's depth when at test.scale (matched once a frame), else nullptr.
   StaticFilteredMasks(std::unique_ptr<MaskSource> inner, const StaticInstanceOptions& options,
-                      const ClassAgnosticOptions& test, const io::SequenceInfo& info, odometry::OdometryMode mode)
-      : inner_(std::move(inner)), filter_(options, test, info, mode) {}
+                      const ClassAgnosticOptions& test, const io::SequenceInfo& info, odometry::OdometryMode mode,
+                      std::shared_ptr<SharedFrameDepth> depth)
+      : inner_(std::move(inner)), filter_(options, test, info, mode, std::move(depth)) {}
 
   std::string Name() const override { return inner_->Name() + " without static instances"; }
 
@@ -546,13 +555,21 @@ std::unique_ptr<MaskSource> CreateMaskSource(const std::string& name, const perc
   if (const Status s = static_instances.Validate(); !s.ok()) throw InputError("static_instances: " + s.message());
   if (name == "ignore") return std::make_unique<ClassAgnosticMasks>(class_agnostic, info, mode);
   std::unique_ptr<MaskSource> source;
+  std::shared_ptr<SharedFrameDepth> depth;  // the detector's box-mask depth
   if (name == "dataset") source = std::make_unique<DatasetMasks>();
-  if (name == "detector") source = std::make_unique<DetectorMasks>(detector, info, mode);
+  if (name == "detector") {
+    auto masks = std::make_unique<DetectorMasks>(detector, info, mode);
+    depth = masks->depth();
+    source = std::move(masks);
+  }
   if (!source) {
     throw InputError(fmt::format("unknown masks '{}' (available: {})", name, fmt::join(MaskSourceNames(), ", ")));
   }
   if (!static_instances.enabled) return source;
-  return std::make_unique<StaticFilteredMasks>(std::move(source), static_instances, class_agnostic, info, mode);
+  // At the same resolution the static test reads the detector's depth: SGBM once a frame, not twice.
+  if (depth && depth->source().scale() != class_agnostic.scale) depth.reset();
+  return std::make_unique<StaticFilteredMasks>(std::move(source), static_instances, class_agnostic, info, mode,
+                                               std::move(depth));
 }
 
 }  // namespace dynoflow::pipeline
