@@ -55,27 +55,46 @@ ObjectStage::ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mo
 }
 
 cv::Mat ObjectStage::InteriorIds(const cv::Mat& mask) const {
-  // The whole patch around an interior pixel lies on the same instance (min = max over the square).
+  cv::Mat interior(mask.size(), CV_32S, cv::Scalar(0));
+  // The whole patch around an interior pixel lies on the same instance (min = max over the square). Only
+  // the instances' bounding box, grown by the patch radius, holds the squares of instance pixels.
+  const int r = follow_.patch_radius;
+  const cv::Rect bounds = cv::boundingRect(mask > 0);
+  const cv::Rect roi = cv::Rect(bounds.x - r, bounds.y - r, bounds.width + 2 * r, bounds.height + 2 * r) &
+                       cv::Rect(cv::Point(0, 0), mask.size());
+  if (bounds.empty() || roi.empty()) return interior;
   cv::Mat ids, lo, hi;
-  mask.convertTo(ids, CV_32F);
-  const cv::Mat square = cv::Mat::ones(2 * follow_.patch_radius + 1, 2 * follow_.patch_radius + 1, CV_8U);
+  mask(roi).convertTo(ids, CV_32F);
+  const cv::Mat square = cv::Mat::ones(2 * r + 1, 2 * r + 1, CV_8U);
   cv::erode(ids, lo, square);
   cv::dilate(ids, hi, square);
-  cv::Mat interior(mask.size(), CV_32S, cv::Scalar(0));
-  for (int y = 0; y < mask.rows; ++y) {
-    for (int x = 0; x < mask.cols; ++x) {
-      const int id = mask.at<int>(y, x);
-      if (id > 0 && lo.at<float>(y, x) == hi.at<float>(y, x)) interior.at<int>(y, x) = id;
+  for (int y = 0; y < roi.height; ++y) {
+    const int* m = mask.ptr<int>(roi.y + y) + roi.x;
+    const float* a = lo.ptr<float>(y);
+    const float* b = hi.ptr<float>(y);
+    int* out = interior.ptr<int>(roi.y + y) + roi.x;
+    for (int x = 0; x < roi.width; ++x) {
+      if (m[x] > 0 && a[x] == b[x]) out[x] = m[x];
     }
   }
   return interior;
 }
 
 void ObjectStage::SeedInstancePoints(const cv::Mat& interior) {
+  // Pixels per instance (one lookup per run of equal ids along a row).
   std::map<int, int> count;
   for (int y = 0; y < interior.rows; ++y) {
+    const int* row = interior.ptr<int>(y);
+    int last = 0;
+    int* n = nullptr;
     for (int x = 0; x < interior.cols; ++x) {
-      if (const int id = interior.at<int>(y, x)) ++count[id];
+      const int id = row[x];
+      if (id == 0) continue;
+      if (id != last) {
+        n = &count[id];
+        last = id;
+      }
+      ++*n;
     }
   }
   std::map<int, int> step;
@@ -89,10 +108,15 @@ void ObjectStage::SeedInstancePoints(const cv::Mat& interior) {
     occupied.insert({p.object, static_cast<int>(p.uv.x()) / s->second, static_cast<int>(p.uv.y()) / s->second});
   }
   for (int y = 0; y < interior.rows; ++y) {
+    const int* row = interior.ptr<int>(y);
+    int last = 0, s = 1;
     for (int x = 0; x < interior.cols; ++x) {
-      const int id = interior.at<int>(y, x);
+      const int id = row[x];
       if (id == 0) continue;
-      const int s = step.at(id);
+      if (id != last) {
+        s = step.at(id);
+        last = id;
+      }
       if (x % s != 0 || y % s != 0 || !occupied.insert({id, x / s, y / s}).second) continue;
       points_.push_back({next_point_id_++, id, Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y))});
     }
