@@ -32,7 +32,9 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--json", args->json, "also write the result as JSON");
   cmd->callback([args] {
     const pipeline::PipelineOptions options = pipeline::LoadPipelineOptions(args->config, args->overrides);
-    const auto dataset = io::OpenDataset(args->dataset.type, args->dataset.path, ToDatasetOptions(args->dataset));
+    io::DatasetOptions dataset_options = ToDatasetOptions(args->dataset);
+    dataset_options.skip_flow = !options.odometry.use_dataset_flow;
+    const auto dataset = io::OpenDataset(args->dataset.type, args->dataset.path, dataset_options);
     const pipeline::BenchmarkResult r = pipeline::RunBenchmark(*dataset, options.odometry, args->bench);
     fmt::print("{} frames timed ({} keyframes) x {} runs, {} thread(s), {}x{}\n", r.frames, r.keyframes,
                args->bench.repetitions, r.threads, dataset->Info().left.width, dataset->Info().left.height);

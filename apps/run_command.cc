@@ -77,7 +77,9 @@ void AddRunCommand(CLI::App& app) {
     if (!args->masks.empty()) options.masks = args->masks;
     if (const Status status = options.Validate(); !status.ok()) throw InputError("command line", status.message());
     if (!args->mode.empty()) options.odometry.mode = *odometry::ParseOdometryMode(args->mode);
-    const auto dataset = io::OpenDataset(args->dataset.type, args->dataset.path, ToDatasetOptions(args->dataset));
+    io::DatasetOptions dataset_options = ToDatasetOptions(args->dataset);
+    dataset_options.skip_flow = !options.odometry.use_dataset_flow;  // ~10 ms a frame of .flo reading otherwise
+    const auto dataset = io::OpenDataset(args->dataset.type, args->dataset.path, dataset_options);
     pipeline::RunOptions run;
     run.out_dir = args->out;
     run.max_frames = args->frames;

@@ -35,6 +35,8 @@ struct DatasetOptions {
   std::string vkitti2_variation = "clone";
   // Skip loading images (index and ground truth only); used by `info` and evaluation.
   bool skip_images = false;
+  // dynoflow: skip the precomputed dense flows (flow/, flow_bw/), which only odometry.use_dataset_flow reads.
+  bool skip_flow = false;
 };
 
 // Names accepted by OpenDataset: kitti_odometry, kitti_tracking, tum, euroc, vkitti2, dynoflow.

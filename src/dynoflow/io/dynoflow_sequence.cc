@@ -228,6 +228,7 @@ class DynoflowSequence : public Dataset {
 
   SequenceInfo info_;
   bool skip_images_ = false;
+  bool skip_flow_ = false;
   std::vector<TimeNs> times_;
   std::vector<FrameFiles> files_;
   std::vector<std::optional<geometry::SE3d>> T_w_c_;
@@ -236,7 +237,7 @@ class DynoflowSequence : public Dataset {
 };
 
 DynoflowSequence::DynoflowSequence(const fs::path& path, const DatasetOptions& options)
-    : skip_images_(options.skip_images) {
+    : skip_images_(options.skip_images), skip_flow_(options.skip_flow) {
   RequireDirectory(path);
   const fs::path calib_file = path / "calib.txt";
   const Calibration calib = ReadCalibration(calib_file);
@@ -407,8 +408,10 @@ FrameInput DynoflowSequence::Load(size_t i) const {
     frame.right = load(files.right, [](const fs::path& f) { return ReadImage(f); });
     frame.depth = load(files.depth, [&](const fs::path& f) { return ReadDepthPng(f, *info_.depth_scale); });
     frame.instance_mask = load(files.mask, ReadInstanceMask);
-    frame.flow_fw = load(files.flow_fw, ReadFlo);
-    frame.flow_bw = load(files.flow_bw, ReadFlo);
+    if (!skip_flow_) {
+      frame.flow_fw = load(files.flow_fw, ReadFlo);
+      frame.flow_bw = load(files.flow_bw, ReadFlo);
+    }
   }
   frame.T_w_c_gt = T_w_c_[i];
   frame.objects_gt = objects_[i];

@@ -244,6 +244,18 @@ TEST_F(DynoflowSequenceTest, SkipImagesKeepsGroundTruth) {
   EXPECT_EQ(frame.imu.size(), 2u);
 }
 
+TEST_F(DynoflowSequenceTest, SkipFlowKeepsImagesAndMasks) {
+  DatasetOptions options;
+  options.skip_flow = true;
+  const FrameInput frame = Open(options)->Load(1);
+  EXPECT_FALSE(frame.left.empty());
+  EXPECT_FALSE(frame.depth.empty());
+  EXPECT_FALSE(frame.instance_mask.empty());
+  EXPECT_TRUE(frame.flow_fw.empty());
+  EXPECT_TRUE(frame.flow_bw.empty());
+  EXPECT_FALSE(Open()->Load(1).flow_bw.empty());  // the same frame with its flows
+}
+
 TEST_F(DynoflowSequenceTest, TextMasksAreRead) {
   fs::remove(File("semantic/000001.png"));
   dynoflow::test::WriteFile(File("semantic/000001.txt"), "0 1 2 3 4 5 6 7\n1 1 1 1 1 1 1 1\n0 0 0 0 0 0 0 0\n"
