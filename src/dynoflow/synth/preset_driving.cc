@@ -1,4 +1,4 @@
-// The driving preset: a KITTI-like stereo rig in a city street.
+// The driving and junction presets: a KITTI-like stereo rig in a city street (junction: see BuildJunction).
 //
 // Street layout (world x across, z along, y down; the ground is y = 0): the camera drives in the lane
 // centred at x = 0, the oncoming lane is centred at x = -3.6, cars park at x = 3.0 and x = -6.6, curbs
@@ -326,8 +326,9 @@ Preset KittiLikeRig() {
   return p;
 }
 
-// The junction's rig: the driving rig's shakes, straight down the lane at 8 m/s, creeping at ~0.4 m/s
-// from 3.5 to 6.5 s (four overlapping speed dips make a flat bottom) while the traffic crosses.
+// The junction's rig: the driving rig's shakes, straight down the lane at 8 m/s, below 1.5 m/s from 3.5 to
+// 6.5 s and creeping at ~0.4 m/s from 4 to 6 s (four overlapping speed dips make a flat bottom) while the
+// traffic crosses.
 RigTrajectory JunctionRig() {
   RigTrajectory rig = DrivingRig(0);
   rig.z = Signal();
@@ -383,6 +384,17 @@ void AddJunctionMovers(SceneBuilder& b, Rng& rng, const MoverLooks& looks, doubl
   }
 }
 
+// The static world of both street presets between z_min and z_max: its textures first, then the street with
+// its side streets, buildings, clutter and parked cars.
+void AddWorld(SceneBuilder& b, uint64_t seed, double z_min, double z_max, const std::vector<double>& side_streets) {
+  Rng tex_rng(MixSeed(seed, kWorldTextures)), layout(MixSeed(seed, kLayout));
+  const WorldTextures tex = MakeWorldTextures(b, tex_rng);
+  b.scene().sky_texture = tex.sky;
+  AddStreet(b, layout, tex, z_min, z_max, side_streets);
+  AddClutter(b, layout, tex, z_min, z_max, side_streets);
+  AddParkedCars(b, layout, tex, z_min, z_max, side_streets);
+}
+
 }  // namespace
 
 Preset BuildJunction(bool with_movers, uint64_t seed, int frames) {
@@ -393,16 +405,11 @@ Preset BuildJunction(bool with_movers, uint64_t seed, int frames) {
   const double z_c = z_s + 10.0 + kLaneOffset;  // the cross street: its near lane 10 m ahead
 
   SceneBuilder b(!p.colour);
-  Rng tex_rng(MixSeed(seed, kWorldTextures)), layout(MixSeed(seed, kLayout)), mover_rng(MixSeed(seed, kMoverTextures));
-  const WorldTextures tex = MakeWorldTextures(b, tex_rng);
-  b.scene().sky_texture = tex.sky;
-  const std::vector<double> side_streets{z_c};
-  const double z_min = -60.0;
-  const double z_max = std::max(p.rig.z.Eval(duration_s).f + 250.0, z_c + 100.0);
-  AddStreet(b, layout, tex, z_min, z_max, side_streets);
-  AddClutter(b, layout, tex, z_min, z_max, side_streets);
-  AddParkedCars(b, layout, tex, z_min, z_max, side_streets);
-  if (with_movers) AddJunctionMovers(b, mover_rng, MakeMoverLooks(b, mover_rng), z_s, z_c);
+  AddWorld(b, seed, -60.0, std::max(p.rig.z.Eval(duration_s).f + 250.0, z_c + 100.0), {z_c});
+  if (with_movers) {
+    Rng mover_rng(MixSeed(seed, kMoverTextures));
+    AddJunctionMovers(b, mover_rng, MakeMoverLooks(b, mover_rng), z_s, z_c);
+  }
   p.scene = std::move(b.scene());
   return p;
 }
@@ -414,19 +421,13 @@ Preset BuildDriving(bool with_movers, uint64_t seed, int frames) {
   p.rig = DrivingRig(episodes);
 
   SceneBuilder b(!p.colour);
-  Rng tex_rng(MixSeed(seed, kWorldTextures)), layout(MixSeed(seed, kLayout)), mover_rng(MixSeed(seed, kMoverTextures));
-  const WorldTextures tex = MakeWorldTextures(b, tex_rng);
-  b.scene().sky_texture = tex.sky;
   std::vector<double> episode_z;
   for (int e = 0; e <= episodes; ++e) episode_z.push_back(p.rig.z.Eval(e * kEpisode).f);
   std::vector<double> side_streets;
   for (double z : episode_z) side_streets.insert(side_streets.end(), {z + kI0, z + kI1});
-  const double z_min = -60.0;
-  const double z_max = std::max(p.rig.z.Eval(duration_s).f + 250.0, side_streets.back() + 40.0);
-  AddStreet(b, layout, tex, z_min, z_max, side_streets);
-  AddClutter(b, layout, tex, z_min, z_max, side_streets);
-  AddParkedCars(b, layout, tex, z_min, z_max, side_streets);
+  AddWorld(b, seed, -60.0, std::max(p.rig.z.Eval(duration_s).f + 250.0, side_streets.back() + 40.0), side_streets);
   if (with_movers) {
+    Rng mover_rng(MixSeed(seed, kMoverTextures));
     const MoverLooks looks = MakeMoverLooks(b, mover_rng);
     for (int e = 0; e < episodes; ++e) AddEpisodeMovers(b, looks, e * kEpisode, episode_z[e], episode_z[e + 1]);
   }
