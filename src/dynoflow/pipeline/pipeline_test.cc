@@ -153,6 +153,25 @@ eval::ObjectMetrics RunObjectMetrics(const test::TempDir& dir, const RunOptions&
                                     camera.S_gt_est);
 }
 
+// Where the movers dominate the view (a bus crossing 10 m ahead fills up to ~60 % of the image while the
+// camera waits at a junction), the plain odometry loses its track and the masked one keeps it.
+TEST(PipelineTest, MaskedOdometryKeepsItsTrackWhereMoversDominateTheView) {
+  test::TempDir dir;
+  PipelineOptions options;
+  options.masks = "dataset";
+  const auto [masked, masked_run] = RunSynthetic(dir, "junction", 70, options);
+  EXPECT_EQ(masked.valid_poses, 70u);
+  const Expected<eval::TrajectoryMetrics> camera = CameraMetrics(masked_run.out_dir);
+  ASSERT_TRUE(camera.ok());
+  EXPECT_LT(camera->ate_rmse_m, 0.08);  // 0.053 m
+
+  options.masks = "none";
+  RunOptions plain;
+  plain.out_dir = dir.path() / "out_none";
+  const RunSummary unmasked = RunSequence(*io::OpenDataset("dynoflow", dir.path() / "seq"), options, plain);
+  EXPECT_LE(unmasked.valid_poses, 60u);  // 47: lost while the bus passes
+}
+
 // The visual odometry on a synthetic RGB-D room with people walking through it: the static map keeps no point
 // on the movers, and the (experimental) object stage writes trajectories for them.
 TEST(PipelineTest, VoRunWritesAStaticMapWithoutMoversAndObjectTrajectories) {
