@@ -84,7 +84,14 @@ void AddRunCommand(CLI::App& app) {
     run.out_dir = args->out;
     run.max_frames = args->frames;
     run.progress = PrintProgress;
-    const pipeline::RunSummary s = pipeline::RunSequence(*dataset, options, run);
+    pipeline::RunSummary s;
+    try {
+      s = pipeline::RunSequence(*dataset, options, run);
+    } catch (const InputError&) {
+      fmt::print(stderr, "the outputs of the frames before the error are in {} (summary.json: \"error\")\n",
+                 args->out);
+      throw;
+    }
     fmt::print("processed {} frames in {:.2f} s ({} with a pose); wrote {} to {}\n", s.frames, s.wall_s,
                s.valid_poses, fmt::join(s.written, ", "), args->out);
     fmt::print("frontend: {}\n", s.frontend);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <type_traits>
 #include <unordered_map>
 #include <fstream>
@@ -363,13 +364,24 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
   const bool body_frame = info.dataset_type == "euroc";
   const geometry::SE3d T_c_b = info.T_b_c.inverse();
   TimingStats io_timings;
+  // Bad input in a frame (a missing or corrupt file) ends the run there: the frames before it are written,
+  // then the error is raised.
+  std::exception_ptr failure;
+  std::string failure_message;
   for (size_t i = 0; i < n; ++i) {
     io::FrameInput frame;
-    {
-      ScopedTimer timer(io_timings, "load");
-      frame = dataset.Load(i);
+    FrameResult r;
+    try {
+      {
+        ScopedTimer timer(io_timings, "load");
+        frame = dataset.Load(i);
+      }
+      r = pipeline.Process(frame);
+    } catch (const InputError& e) {
+      failure = std::current_exception();
+      failure_message = e.what();
+      break;
     }
-    const FrameResult r = pipeline.Process(frame);
     if (frame.T_w_c_gt) gt_trajectory.Add(frame.t_ns, body_frame ? *frame.T_w_c_gt * T_c_b : *frame.T_w_c_gt);
     ++summary.frames;
     if (r.pose_valid) {
@@ -391,6 +403,10 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
   for (const Pose& p : poses) trajectory.Add(p.t_ns, body_frame ? p.T_w_c * T_c_b : p.T_w_c);
   if (summary.valid_poses < summary.frames) {
     summary.warnings.push_back(fmt::format("{} of {} frames have no pose", summary.frames - summary.valid_poses, summary.frames));
+  }
+  if (failure) {
+    summary.warnings.push_back(
+        fmt::format("stopped at frame {} of {}: {}", summary.frames, n, failure_message));
   }
 
   const auto out = [&](const std::string& name) {
@@ -438,9 +454,11 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
       {"global_ba", global_ba},
       {"wall_s", summary.wall_s},
       {"warnings", summary.warnings},
+      {"error", failure ? nlohmann::json(failure_message) : nlohmann::json()},
   };
   summary.written.push_back("summary.json");
   io::WriteJsonFile(run.out_dir / "summary.json", j);
+  if (failure) std::rethrow_exception(failure);
   return summary;
 }
 

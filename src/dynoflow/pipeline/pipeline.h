@@ -172,6 +172,8 @@ struct RunSummary {
 // timings, warnings) and, with the vo frontend, static_map.ply (static landmarks) and, with the object stage,
 // object_trajectories.csv and objects.txt (KITTI tracking labels). Frames without a pose are left out of the
 // trajectories and counted in a warning.
+// An InputError in a frame (missing or corrupt file) ends the run: the outputs of the frames before it are
+// written (summary.json names the error under "error" and in its warnings), then the error is rethrown.
 RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& options, const RunOptions& run);
 
 }  // namespace dynoflow::pipeline

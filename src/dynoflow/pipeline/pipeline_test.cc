@@ -114,6 +114,40 @@ TEST(PipelineTest, RunSequenceWritesOutputs) {
   EXPECT_LT((gt.poses[3].matrix() - ConstantMotionDataset::Pose(3).matrix()).norm(), 1e-6);
 }
 
+// A dataset whose frame `bad` cannot be read.
+class FailingDataset final : public io::Dataset {
+ public:
+  FailingDataset(size_t n, size_t bad) : good_(n), bad_(bad) {}
+  const io::SequenceInfo& Info() const override { return good_.Info(); }
+  io::FrameInput Load(size_t i) const override {
+    if (i == bad_) throw InputError("frames/" + std::to_string(i) + ".png", "cannot decode image");
+    return good_.Load(i);
+  }
+
+ private:
+  ConstantMotionDataset good_;
+  size_t bad_;
+};
+
+// Bad input ends a run with its error, and the frames before it are written.
+TEST(PipelineTest, FrameThatCannotBeReadEndsTheRunAfterWritingTheFramesBeforeIt) {
+  test::TempDir dir;
+  RunOptions run;
+  run.out_dir = dir.path() / "out";
+  std::string message;
+  try {
+    RunSequence(FailingDataset(8, 5), Baseline(), run);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("frames/5.png: cannot decode image"), std::string::npos) << message;
+  const io::Trajectory tum = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
+  EXPECT_EQ(tum.size(), 5u);
+  const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
+  EXPECT_EQ(summary["counts"]["frames"].get<int>(), 5);
+  EXPECT_NE(summary["error"].get<std::string>().find("frames/5.png"), std::string::npos);
+}
+
 // A synthetic room (RGB-D, people walking through; seed 3) of `frames` frames in dir/seq, run with
 // `options` into dir/out.
 // A synthetic sequence (seed 3) written to dir/seq and run into dir/out.
