@@ -11,7 +11,7 @@ namespace {
 enum class Prefetch { kNone, kInstanceRows, kOtherRows, kPreviousFrame };
 
 // Four frames of synthetic stereo driving (seed 3) through an object stage with ground-truth camera poses
-// and dense flow; the confirmed objects' poses of the last frame.
+// and dense flow; the last frame's object estimates.
 std::vector<tracking::ObjectEstimate> RunDriving(Prefetch prefetch) {
   synth::SynthOptions options;
   options.preset = "driving";
