@@ -224,12 +224,19 @@ class StaticInstanceFilter {
 class DatasetMasks final : public MaskSource {
  public:
   std::string Name() const override { return "dataset"; }
-  cv::Mat TrackerMask(const io::FrameInput& frame, TimingStats&) override { return frame.instance_mask; }
+  cv::Mat TrackerMask(const io::FrameInput& frame, TimingStats&) override {
+    mask_ = frame.instance_mask;
+    return mask_;
+  }
   InstanceMasks Instances(const io::FrameInput& frame, const MaskObservation&, TimingStats&) override {
     InstanceMasks out{frame.instance_mask, {}};
     for (const io::ObjectGt& object : frame.objects_gt) out.classes[object.id.value()] = object.cls;
     return out;
   }
+  cv::Mat InstanceHint() const override { return mask_; }
+
+ private:
+  cv::Mat mask_;  // this frame's
 };
 
 class DetectorMasks final : public MaskSource {
@@ -269,21 +276,20 @@ class DetectorMasks final : public MaskSource {
     detections_sum_ += static_cast<double>(detections.size());
     ++frames_;
     mask_ = BoxesToMask(frame, boxes);
+    // Only confirmed tracks are objects.
+    instances_ = cv::Mat::zeros(mask_.size(), CV_32S);
+    for (int y = 0; y < mask_.rows; ++y) {
+      const int* in = mask_.ptr<int>(y);
+      int* o = instances_.ptr<int>(y);
+      for (int x = 0; x < mask_.cols; ++x) o[x] = in[x] > 0 && classes_.count(in[x]) ? in[x] : 0;
+    }
     return mask_;
   }
 
   InstanceMasks Instances(const io::FrameInput&, const MaskObservation&, TimingStats&) override {
-    // Only confirmed tracks are objects.
-    InstanceMasks out{cv::Mat(), classes_};
-    if (mask_.empty()) return out;
-    out.mask = cv::Mat::zeros(mask_.size(), CV_32S);
-    for (int y = 0; y < mask_.rows; ++y) {
-      const int* in = mask_.ptr<int>(y);
-      int* o = out.mask.ptr<int>(y);
-      for (int x = 0; x < mask_.cols; ++x) o[x] = in[x] > 0 && classes_.count(in[x]) ? in[x] : 0;
-    }
-    return out;
+    return {instances_, classes_};
   }
+  cv::Mat InstanceHint() const override { return instances_; }
 
   nlohmann::json Stats() const override {
     return {{"source", Name()},
@@ -331,6 +337,7 @@ class DetectorMasks final : public MaskSource {
   std::shared_ptr<SharedFrameDepth> depth_;
   perception::BoxMaskOptions box_options_;
   cv::Mat mask_;  // this frame's, by id (confirmed, tentative and unmatched detections)
+  cv::Mat instances_;  // mask_ with the confirmed ids only
   std::unordered_map<int64_t, io::ObjectClass> classes_;  // confirmed ids of this frame
   double detections_sum_ = 0.0;
   int64_t frames_ = 0;
@@ -359,6 +366,8 @@ class StaticFilteredMasks final : public MaskSource {
     filter_.Update(frame, mask_, observation, timings);
     return out;
   }
+  // The instances are the inner source's, static ones included.
+  cv::Mat InstanceHint() const override { return inner_->InstanceHint(); }
 
   nlohmann::json Stats() const override {
     nlohmann::json j = inner_->Stats();

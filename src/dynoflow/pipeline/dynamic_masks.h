@@ -104,6 +104,10 @@ class MaskSource {
   // After it: the frame's instances, given what the tracker measured.
   virtual InstanceMasks Instances(const io::FrameInput& frame, const MaskObservation& observation,
                                   TimingStats& timings) = 0;
+  // After TrackerMask, before the tracker: the mask Instances will return for this frame when it is known
+  // already (the dataset's and a detector's instances), else empty (class-agnostic regions need the
+  // tracker's pose). The object stage matches its depth on the rows of it while the tracker runs.
+  virtual cv::Mat InstanceHint() const { return cv::Mat(); }
   // Counters for summary.json.
   virtual nlohmann::json Stats() const;
 };

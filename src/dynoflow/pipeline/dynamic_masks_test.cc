@@ -284,6 +284,35 @@ TEST(DynamicMasksTest, DetectorSourceMasksEachDetectionWithItsTrackIdentity) {
   for (const auto& [gt_id, ids] : ids_per_object) EXPECT_EQ(ids.size(), 1u) << "ground-truth object " << gt_id;
 }
 
+// The dataset's and a detector's instances are known before the camera tracker runs (with or without the
+// static filter): the hint is the mask Instances then returns. Class-agnostic regions are not.
+TEST(DynamicMasksTest, InstanceHintIsTheFramesInstancesWhereTheyAreKnownBeforeTracking) {
+  synth::SynthOptions options;
+  options.preset = "indoor";
+  options.frames = 5;
+  options.seed = 3;
+  const synth::SceneGenerator generator(options);
+  perception::DetectorOptions detector;
+  detector.backend = "gt";
+  for (const auto& [name, statics] : {std::pair{"dataset", StaticInstanceOptions{}}, {"dataset", StaticFilterOn()},
+                                      {"detector", StaticInstanceOptions{}}, {"ignore", StaticInstanceOptions{}}}) {
+    const auto source = CreateMaskSource(name, detector, {}, statics, generator.Info(), odometry::OdometryMode::kRgbd);
+    TimingStats timings;
+    for (int k = 0; k < options.frames; ++k) {
+      const io::FrameInput frame = generator.Render(k);
+      source->TrackerMask(frame, timings);
+      const cv::Mat hint = source->InstanceHint();
+      const InstanceMasks instances = source->Instances(frame, {*frame.T_w_c_gt, true, {}, {}}, timings);
+      if (std::string(name) == "ignore") {
+        EXPECT_TRUE(hint.empty());
+        continue;
+      }
+      ASSERT_EQ(hint.size(), instances.mask.size()) << name << " frame " << k;
+      EXPECT_EQ(cv::countNonZero(hint != instances.mask), 0) << name << " frame " << k;
+    }
+  }
+}
+
 TEST(DynamicMasksTest, NoneGivesNoSourceAndUnknownNamesAreInputErrors) {
   synth::SynthOptions options;
   options.preset = "indoor";

@@ -54,12 +54,11 @@ ObjectStage::ObjectStage(const io::SequenceInfo& info, odometry::OdometryMode mo
   if (backend.enabled) backend_.emplace(backend);
 }
 
-cv::Mat ObjectStage::InteriorIds(const cv::Mat& mask) const {
+cv::Mat ObjectStage::InteriorIds(const cv::Mat& mask, const cv::Rect& bounds) const {
   cv::Mat interior(mask.size(), CV_32S, cv::Scalar(0));
   // The whole patch around an interior pixel lies on the same instance (min = max over the square). Only
   // the instances' bounding box, grown by the patch radius, holds the squares of instance pixels.
   const int r = follow_.patch_radius;
-  const cv::Rect bounds = cv::boundingRect(mask > 0);
   const cv::Rect roi = cv::Rect(bounds.x - r, bounds.y - r, bounds.width + 2 * r, bounds.height + 2 * r) &
                        cv::Rect(cv::Point(0, 0), mask.size());
   if (bounds.empty() || roi.empty()) return interior;
@@ -124,8 +123,9 @@ void ObjectStage::SeedInstancePoints(const cv::Mat& interior) {
 }
 
 std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat& grey, const cv::Mat& mask,
-                                                                   const cv::Mat& flow_fw, const cv::Mat& flow_bw) {
-  const cv::Mat interior = InteriorIds(mask);
+                                                                   const cv::Rect& bounds, const cv::Mat& flow_fw,
+                                                                   const cv::Mat& flow_bw) {
+  const cv::Mat interior = InteriorIds(mask, bounds);
   std::vector<tracking::PixelTrack> tracks;
   std::vector<InstancePoint> kept;
   if (!flow_fw.empty() && !prev_grey_.empty() && !prev_interior_.empty()) {
@@ -225,17 +225,14 @@ BackendFrame ObjectStage::MakeBackendFrame(const io::FrameInput& frame, const In
   return b;
 }
 
-cv::Range ObjectStage::InstanceRows(const cv::Mat& mask) {
-  const cv::Rect bounds = cv::boundingRect(mask > 0);
-  return cv::Range(bounds.y, bounds.y + bounds.height);
-}
+cv::Rect ObjectStage::InstanceBounds(const cv::Mat& mask) { return cv::boundingRect(mask > 0); }
 
 void ObjectStage::PrefetchDepth(const io::FrameInput& frame, const cv::Mat& instance_hint) {
   if (prefetch_.valid()) prefetch_.wait();  // one matching at a time: the matcher keeps its buffers
   prefetch_ = {};
   if (mode_ != odometry::OdometryMode::kStereo || !depth_.available() || instance_hint.empty()) return;
   prefetch_frame_ = frame.id;
-  prefetch_rows_ = InstanceRows(instance_hint);
+  prefetch_rows_ = Rows(InstanceBounds(instance_hint));
   // The task holds its own headers of the images (reference-counted, never written).
   prefetch_ = std::async(std::launch::async, [this, frame, rows = prefetch_rows_] { return depth_.Compute(frame, rows); });
 }
@@ -268,6 +265,7 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
     return out;
   }
   const cv::Mat grey = flow::ToGrey(frame.left);
+  const cv::Rect bounds = InstanceBounds(input.instance_mask);
   tracking::ObjectFrameInput estimator_input;
   estimator_input.t_ns = frame.t_ns;
   estimator_input.instance_mask = input.instance_mask;
@@ -279,7 +277,7 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
   {
     ScopedTimer timer(timings, "object_tracks");
     const std::vector<tracking::PixelTrack> followed =
-        TrackInstancePoints(grey, input.instance_mask, input.flow_fw, input.flow_bw);
+        TrackInstancePoints(grey, input.instance_mask, bounds, input.flow_fw, input.flow_bw);
     estimator_input.tracks.insert(estimator_input.tracks.end(), followed.begin(), followed.end());
   }
   prev_grey_ = grey;
@@ -287,7 +285,7 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
   {
     ScopedTimer timer(timings, "object_depth");
     // Depth is needed on the instances only: stereo matching is limited to the rows they span.
-    estimator_input.depth = Depth(frame, InstanceRows(input.instance_mask));
+    estimator_input.depth = Depth(frame, Rows(bounds));
   }
   {
     ScopedTimer timer(timings, "objects");

@@ -64,7 +64,8 @@ class ObjectStage {
     bool refined = false;  // the backend solved this frame
   };
   // Starts matching `frame`'s stereo pair on a second thread, on the rows of `instance_hint` (a CV_32S or
-  // CV_8U mask of where the instances are expected, known before the camera tracker runs), so that SGBM
+  // CV_8U mask of where the instances are expected, known before the camera tracker runs:
+  // MaskSource::InstanceHint), so that SGBM
   // runs while the front end tracks. Process uses the result when its instance mask spans the same rows,
   // and matches again otherwise: the depth, and so every output, is the same as without the prefetch.
   // Does nothing unless the stage matches stereo.
@@ -89,14 +90,16 @@ class ObjectStage {
     Eigen::Vector2f uv = Eigen::Vector2f::Zero();
   };
   // The instance ids of `mask` where the patch around the pixel lies on one instance, else 0 (CV_32S).
-  cv::Mat InteriorIds(const cv::Mat& mask) const;
+  // `bounds`: InstanceBounds(mask).
+  cv::Mat InteriorIds(const cv::Mat& mask, const cv::Rect& bounds) const;
   // New points on a grid over each instance's interior (coarsened to at most kMaxInstancePoints per
   // instance), in the grid cells without a point.
   void SeedInstancePoints(const cv::Mat& interior);
   // Seeds the previous frame's empty cells, then follows the instance points into this frame (those that
   // land off their instance end). Returns the followed ones as pixel tracks.
   std::vector<tracking::PixelTrack> TrackInstancePoints(const cv::Mat& grey, const cv::Mat& mask,
-                                                        const cv::Mat& flow_fw, const cv::Mat& flow_bw);
+                                                        const cv::Rect& bounds, const cv::Mat& flow_fw,
+                                                        const cv::Mat& flow_bw);
   // The backend's view of this frame's measured, confirmed objects: body poses and instance points with depth.
   BackendFrame MakeBackendFrame(const io::FrameInput& frame, const Input& input, const optimization::CameraModel& model,
                                 const cv::Mat& depth, const std::vector<tracking::ObjectEstimate>& objects) const;
@@ -108,8 +111,9 @@ class ObjectStage {
   optimization::CameraModel BackendModel(const optimization::CameraModel& model,
                                          std::vector<odometry::StaticObservation>& statics) const;
 
-  // The rows of `mask` (CV_32S or CV_8U) that hold an instance.
-  static cv::Range InstanceRows(const cv::Mat& mask);
+  // The box around the pixels of `mask` (CV_32S or CV_8U) that hold an instance, and its rows.
+  static cv::Rect InstanceBounds(const cv::Mat& mask);
+  static cv::Range Rows(const cv::Rect& r) { return cv::Range(r.y, r.y + r.height); }
   // This frame's depth on `rows`: the prefetched one when it is of this frame and these rows.
   cv::Mat Depth(const io::FrameInput& frame, cv::Range rows);
 

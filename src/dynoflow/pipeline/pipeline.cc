@@ -316,8 +316,8 @@ nlohmann::json Pipeline::MaskStats() const { return masks_ ? masks_->Stats() : n
 FrameResult Pipeline::Process(const io::FrameInput& frame) {
   ScopedTimer timer(timings_, "total");
   const cv::Mat dynamic_mask = masks_ ? masks_->TrackerMask(frame, timings_) : cv::Mat();
-  // The tracker's mask is where the instances are expected: their depth is matched while the front end runs.
-  if (objects_) objects_->PrefetchDepth(frame, dynamic_mask);
+  // Where the source knows the instances already, their depth is matched while the front end runs.
+  if (objects_ && masks_) objects_->PrefetchDepth(frame, masks_->InstanceHint());
   FrameResult r = frontend_->Track(frame, dynamic_mask, timings_);
   if (r.keyframe) {
     for (const auto& [id, p_w] : frontend_->StaticMap()) static_map_[id] = p_w;
