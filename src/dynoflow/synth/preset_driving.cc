@@ -225,6 +225,16 @@ void AddParkedCars(SceneBuilder& b, Rng& rng, const WorldTextures& tex, double z
   }
 }
 
+// Adds `obj` as a mover along `path` with arclength profile(t - t0), in the scene while the profile runs
+// (from t0 + its start) until t0 + to.
+void AddMover(SceneBuilder& b, SceneObject obj, PlanarPath path, const SpeedProfile& profile, double t0, double to) {
+  obj.mover = true;
+  obj.pose = PathPose(std::move(path), profile, -obj.size.z() / 2, t0);
+  obj.active_from = t0 + profile.StartTime();
+  obj.active_to = t0 + to;
+  b.AddObject(std::move(obj));
+}
+
 // The movers' own looks, one per role (A, B, C, D), shared by the episodes so that long sequences do not
 // grow the texture memory.
 struct MoverLooks {
@@ -243,11 +253,7 @@ void AddEpisodeMovers(SceneBuilder& b, const MoverLooks& looks, double t_e, doub
   // Episode times (s): A stops at I1, B's centre crosses the middle of the road, C and D start turning.
   constexpr double kStopTime = 4.2, kCrossTime = 4.7, kVanTurn = 5.4, kCarDTurn = 6.4;
   auto add = [&](SceneObject obj, PlanarPath path, const SpeedProfile& profile, double to) {
-    obj.mover = true;
-    obj.pose = PathPose(std::move(path), profile, -obj.size.z() / 2, t_e);
-    obj.active_from = t_e + profile.StartTime();
-    obj.active_to = t_e + to;
-    b.AddObject(std::move(obj));
+    AddMover(b, std::move(obj), std::move(path), profile, t_e, to);
   };
   // A profile built by `build(t0)` shifted so that it ends at `time`.
   auto ending_at = [](double time, const auto& build) { return build(time - build(0.0).EndTime()); };
@@ -352,11 +358,7 @@ void AddJunctionMovers(SceneBuilder& b, Rng& rng, const MoverLooks& looks, doubl
   auto add = [&](SceneObject obj, PlanarPath path, double speed, double s_at, double t_at, double to) {
     SpeedProfile profile(t_at - s_at / speed, 0.0, speed);
     profile.Hold(to - profile.StartTime());
-    obj.mover = true;
-    obj.active_from = profile.StartTime();
-    obj.active_to = to;
-    obj.pose = PathPose(std::move(path), profile, -obj.size.z() / 2, 0.0);
-    b.AddObject(std::move(obj));
+    AddMover(b, std::move(obj), std::move(path), profile, 0.0, to);
   };
   {  // Bus: left to right in the near lane, its centre ahead of the camera at 5.0 s.
     PlanarPath path({-kSideStart, near_lane}, M_PI / 2);
