@@ -88,6 +88,7 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     double min_iou = 0.25;
     double max_distance_m = 2.0;
     int64_t min_frames = 20;
+    double min_height_px = 0.0;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--gt", a->gt, "ground truth: objects_gt.csv, or a dynoflow sequence folder holding it")->required();
@@ -96,6 +97,10 @@ void AddObjectsEvalCommand(CLI::App& eval) {
   cmd->add_option("--min-iou", a->min_iou, "3D IoU gate for matching")->capture_default_str();
   cmd->add_option("--max-distance", a->max_distance_m, "centre distance gate (m) for --criterion centre")->capture_default_str();
   cmd->add_option("--min-frames", a->min_frames, "objects seen fewer frames are left out of the medians")->capture_default_str();
+  cmd->add_option("--min-height-px", a->min_height_px,
+                  "ground-truth objects whose 2D box (object_pose.txt beside objects_gt.csv) is shorter are "
+                  "don't care in that frame, as KITTI's DontCare (its benchmarks: 25); 0 = every object counts")
+      ->capture_default_str();
   cmd->add_option("--camera-align", a->camera_align,
                   "when --est is a run folder: map its world onto the ground truth's by aligning "
                   "camera_trajectory.tum to gt_camera_trajectory.tum (se3, sim3 or none)")
@@ -115,8 +120,13 @@ void AddObjectsEvalCommand(CLI::App& eval) {
       if (!m.ok()) throw InputError(run, "camera alignment: " + m.status().message());
       S_gt_est = m->S_gt_est;
     }
-    const auto gt = io::ReadObjectsGt(FileOrInFolder(a->gt, "objects_gt.csv"));
+    const std::filesystem::path gt_file = FileOrInFolder(a->gt, "objects_gt.csv");
+    const auto gt = io::ReadObjectsGt(gt_file);
     const auto est = io::ReadObjectTrajectories(FileOrInFolder(a->est, "object_trajectories.csv"));
+    eval::IgnoredObjects ignored;
+    if (a->min_height_px > 0.0) {
+      ignored = eval::IgnoredBelowHeight(io::ReadObjectPoses(gt_file.parent_path() / "object_pose.txt"), a->min_height_px);
+    }
     eval::ObjectMetricsOptions o;
     if (a->criterion == "iou3d") {
       o.criterion = eval::MatchCriterion::kIou3d;
@@ -129,7 +139,7 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     o.max_centre_distance_m = a->max_distance_m;
     o.min_frames_for_median = a->min_frames;
     if (const Status s = o.Validate(); !s.ok()) throw InputError(s.message());
-    const eval::ObjectMetrics m = eval::ComputeObjectMetrics(gt, est, o, S_gt_est);
+    const eval::ObjectMetrics m = eval::ComputeObjectMetrics(gt, est, o, S_gt_est, ignored);
     Report(m.FormatTable(), m.ToJson(), a->json);
   });
 }

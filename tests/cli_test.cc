@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -105,6 +106,18 @@ TEST(CliTest, RunWritesObjectsThatEvalObjectsScoresInTheGroundTruthWorld) {
   EXPECT_LT(j["median"]["centre_ate_m"].get<double>(), 1.0);
   r = RunDynoflow("eval objects --gt " + seq + " --est " + out + " --camera-align sideways");
   EXPECT_EQ(r.exit_code, 1);
+  // Boxes shorter than the image is tall are all don't care: nothing is left to score.
+  r = RunDynoflow("eval objects --gt " + seq + " --est " + out + " --min-height-px 10000 --json " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("left out as don't care"));
+  const nlohmann::json none = nlohmann::json::parse(std::ifstream(json));
+  EXPECT_EQ(none["mot"]["num_gt"].get<int>(), 0);
+  EXPECT_EQ(none["mot"]["num_ignored_gt"].get<int>(), j["mot"]["num_gt"].get<int>());
+  // The boxes come from the sequence's object_pose.txt; without it the error names the file.
+  std::filesystem::remove(dir.path() / "seq" / "object_pose.txt");
+  r = RunDynoflow("eval objects --gt " + seq + " --est " + out + " --min-height-px 25");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("object_pose.txt"));
 }
 
 // The mask sources from the command line: class-agnostic and the ground-truth detector run and say so in

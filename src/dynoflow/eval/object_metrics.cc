@@ -28,6 +28,7 @@ struct Object {
   io::ObjectClass cls = io::ObjectClass::kUnknown;
   geometry::SE3d T_w_o;
   OrientedBox box;
+  bool ignored = false;  // a "don't care" ground-truth object
 };
 
 // The objects of one frame and their pairwise quantities, ground truth in rows, estimates in columns.
@@ -54,12 +55,13 @@ void InsertUnique(std::set<std::pair<int64_t, int64_t>>& seen, int64_t frame, in
 
 std::map<int64_t, Frame> GroupByFrame(const std::vector<io::ObjectGtRow>& gt,
                                       const std::vector<io::ObjectTrajectoryRow>& est,
-                                      const std::optional<geometry::Sim3d>& S_gt_est) {
+                                      const std::optional<geometry::Sim3d>& S_gt_est, const IgnoredObjects& ignored) {
   std::map<int64_t, Frame> frames;
   std::set<std::pair<int64_t, int64_t>> seen_gt, seen_est;
   for (const io::ObjectGtRow& row : gt) {
     InsertUnique(seen_gt, row.frame, row.object_id, "ground-truth objects");
-    frames[row.frame].gt.push_back({row.object_id, row.cls, row.T_w_o, ObjectBox(row.T_w_o, row.size)});
+    frames[row.frame].gt.push_back({row.object_id, row.cls, row.T_w_o, ObjectBox(row.T_w_o, row.size),
+                                    ignored.count({row.frame, row.object_id}) > 0});
   }
   for (const io::ObjectTrajectoryRow& row : est) {
     InsertUnique(seen_est, row.frame, row.object_id, "estimated objects");
@@ -96,6 +98,26 @@ void ComputePairwise(const ObjectMetricsOptions& options, Frame& frame) {
       frame.cost(i, j) = cost;
     }
   }
+}
+
+// Takes the "don't care" ground-truth objects out of a frame, with the estimates the frame's gated
+// assignment matches to them; adds the numbers taken out to `mot`.
+void DropIgnored(const ObjectMetricsOptions& options, Frame& frame, MotScores& mot) {
+  if (std::none_of(frame.gt.begin(), frame.gt.end(), [](const Object& g) { return g.ignored; })) return;
+  std::vector<bool> drop_est(frame.est.size(), false);
+  for (const AssignedPair& p : SolveAssignment(frame.cost)) {
+    if (frame.gt[p.row].ignored) drop_est[p.col] = true;
+  }
+  const auto gt_end = std::remove_if(frame.gt.begin(), frame.gt.end(), [](const Object& g) { return g.ignored; });
+  mot.num_ignored_gt += frame.gt.end() - gt_end;
+  frame.gt.erase(gt_end, frame.gt.end());
+  std::vector<Object> kept;
+  for (size_t j = 0; j < frame.est.size(); ++j) {
+    if (!drop_est[j]) kept.push_back(frame.est[j]);
+  }
+  mot.num_ignored_est += static_cast<int64_t>(frame.est.size() - kept.size());
+  frame.est = std::move(kept);
+  ComputePairwise(options, frame);
 }
 
 DetectionScores ScoreDetections(const std::map<int64_t, Frame>& frames, const ObjectMetricsOptions& options,
@@ -284,6 +306,14 @@ std::string Num(const std::optional<double>& v, int precision = 3) {
 
 }  // namespace
 
+IgnoredObjects IgnoredBelowHeight(const std::vector<io::ObjectPoseRow>& boxes, double min_height_px) {
+  IgnoredObjects ignored;
+  for (const io::ObjectPoseRow& row : boxes) {
+    if (row.box.height < min_height_px) ignored.emplace(row.frame, row.object_id);
+  }
+  return ignored;
+}
+
 Status ObjectMetricsOptions::Validate() const {
   if (!(min_iou > 0.0 && min_iou <= 1.0)) return Status::Error("min_iou must be in (0, 1]");
   if (!(max_centre_distance_m > 0.0)) return Status::Error("max_centre_distance_m must be > 0");
@@ -297,11 +327,15 @@ Status ObjectMetricsOptions::Validate() const {
 ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
                                    const std::vector<io::ObjectTrajectoryRow>& est,
                                    const ObjectMetricsOptions& options,
-                                   const std::optional<geometry::Sim3d>& S_gt_est) {
+                                   const std::optional<geometry::Sim3d>& S_gt_est, const IgnoredObjects& ignored) {
   const Status valid = options.Validate();
   DYNOFLOW_CHECK(valid.ok()) << valid.message();
-  std::map<int64_t, Frame> frames = GroupByFrame(gt, est, S_gt_est);
-  for (auto& [frame_id, frame] : frames) ComputePairwise(options, frame);
+  std::map<int64_t, Frame> frames = GroupByFrame(gt, est, S_gt_est, ignored);
+  MotScores ignored_counts;
+  for (auto& [frame_id, frame] : frames) {
+    ComputePairwise(options, frame);
+    DropIgnored(options, frame, ignored_counts);
+  }
 
   ObjectMetrics metrics;
   metrics.criterion = options.criterion;
@@ -312,6 +346,8 @@ ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
   }
   std::map<int64_t, std::vector<Appearance>> appearances;
   metrics.mot = MatchOverTime(frames, options, appearances);
+  metrics.mot.num_ignored_gt = ignored_counts.num_ignored_gt;
+  metrics.mot.num_ignored_est = ignored_counts.num_ignored_est;
   ScoreIdentities(frames, metrics.mot);
 
   std::map<int64_t, io::ObjectClass> gt_class;
@@ -395,6 +431,8 @@ nlohmann::json ObjectMetrics::ToJson() const {
         {"num_matches", mot.num_matches},
         {"num_false_positives", mot.num_false_positives},
         {"num_misses", mot.num_misses},
+        {"num_ignored_gt", mot.num_ignored_gt},
+        {"num_ignored_est", mot.num_ignored_est},
         {"id_switches", mot.id_switches},
         {"fragmentations", mot.fragmentations},
         {"mota", OptionalToJson(mot.mota)},
@@ -416,6 +454,10 @@ std::string ObjectMetrics::FormatTable() const {
                      Num(mot.idf1), mot.id_switches, mot.fragmentations);
   out += fmt::format("  ground truth {}  matches {}  false positives {}  misses {}\n", mot.num_gt, mot.num_matches,
                      mot.num_false_positives, mot.num_misses);
+  if (mot.num_ignored_gt > 0) {
+    out += fmt::format("  left out as don't care: {} ground-truth objects, {} estimates matched to them\n",
+                       mot.num_ignored_gt, mot.num_ignored_est);
+  }
   for (const DetectionScores& d : detection) {
     out += fmt::format("  detection @ IoU {:.2f}: precision {}  recall {}  F1 {}\n", d.iou_threshold, Num(d.precision),
                        Num(d.recall), Num(d.f1));

@@ -23,10 +23,18 @@
 //
 // Identities (IDF1) use py-motmetrics' global assignment: the ground-truth and estimated ids are matched
 // one-to-one so that the number of frames where the two objects pass the gate together (IDTP) is largest.
+//
+// Ground-truth objects may be marked "don't care" in some frames (KITTI's DontCare: in its labels, objects too
+// small or too far to annotate; IgnoredBelowHeight marks those whose 2D box is shorter than KITTI's 25 px).
+// In such a frame the object and the estimate matched to it (the gated one-to-one assignment of that frame)
+// are left out of every score: neither a miss, a match nor a false positive, and not part of the object's
+// errors or frame count. Estimates matched to no object stay false positives.
 
 #include <cstdint>
 #include <optional>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -85,6 +93,8 @@ struct MotScores {
   int64_t num_matches = 0;
   int64_t num_false_positives = 0;
   int64_t num_misses = 0;
+  int64_t num_ignored_gt = 0;   // "don't care" ground-truth objects summed over frames (not in num_gt)
+  int64_t num_ignored_est = 0;  // estimates matched to them, left out
   int64_t id_switches = 0;
   int64_t fragmentations = 0;
   std::optional<double> mota;  // 1 - (misses + false positives + id switches) / num_gt
@@ -121,13 +131,22 @@ struct ObjectMetrics {
   std::string FormatTable() const;
 };
 
+// (frame, ground-truth object id) pairs marked "don't care".
+using IgnoredObjects = std::set<std::pair<int64_t, int64_t>>;
+
+// The objects whose 2D box (e.g. io::ReadObjectPoses of a dynoflow sequence's object_pose.txt) is shorter
+// than min_height_px in a frame; none for min_height_px <= 0.
+IgnoredObjects IgnoredBelowHeight(const std::vector<io::ObjectPoseRow>& boxes, double min_height_px);
+
 // Ground truth and estimates may list frames in any order; a frame with no row has no object. An (frame, id)
 // pair that appears twice is an InputError. S_gt_est, when given (e.g. TrajectoryMetrics::S_gt_est of the
 // camera trajectory), maps the estimated world frame onto the ground-truth one and is applied to every
-// estimated pose (its scale also to the sizes) before matching.
+// estimated pose (its scale also to the sizes) before matching. `ignored` marks ground-truth objects "don't
+// care" (above); pairs without a ground-truth row are unused.
 ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
                                    const std::vector<io::ObjectTrajectoryRow>& est,
                                    const ObjectMetricsOptions& options = {},
-                                   const std::optional<geometry::Sim3d>& S_gt_est = std::nullopt);
+                                   const std::optional<geometry::Sim3d>& S_gt_est = std::nullopt,
+                                   const IgnoredObjects& ignored = {});
 
 }  // namespace dynoflow::eval

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <tuple>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -330,6 +331,61 @@ TEST(ObjectMetricsTest, MovingMediansLeaveParkedObjectsOut) {
   EXPECT_FALSE(ObjectWithId(m, 2).moving);
   EXPECT_EQ(m.ToJson()["median_moving"]["num_objects"].get<int64_t>(), 1);
   EXPECT_THAT(m.FormatTable(), HasSubstr("medians over 1 moving objects"));
+}
+
+TEST(ObjectMetricsTest, DontCareObjectsAndTheirMatchesAreLeftOut) {
+  // Car 1 is tracked in frames 0-19 with a 0.5 m error in frames 0-9 and none after. Car 2 is never
+  // tracked. Frames 0-9 of car 1 and all of car 2 are don't care; an estimate near nothing (id 9) is a
+  // false positive in every frame.
+  std::vector<io::ObjectGtRow> gt;
+  std::vector<io::ObjectTrajectoryRow> est;
+  IgnoredObjects ignored;
+  for (int64_t k = 0; k < 20; ++k) {
+    gt.push_back(Gt(k, 1, Car1(k)));
+    gt.push_back(Gt(k, 2, Car2(k)));
+    const Eigen::Vector3d offset(k < 10 ? 0.5 : 0.0, 0, 0);
+    est.push_back(Est(k, 5, SE3d(Car1(k).so3(), Car1(k).translation() + offset)));
+    est.push_back(Est(k, 9, Pose({50, 0, 50})));
+    if (k < 10) ignored.emplace(k, 1);
+    ignored.emplace(k, 2);
+  }
+  const ObjectMetrics all = ComputeObjectMetrics(gt, est);
+  EXPECT_EQ(all.mot.num_gt, 40);
+  EXPECT_EQ(all.mot.num_misses, 20);
+  EXPECT_EQ(all.mot.num_false_positives, 20);
+  EXPECT_EQ(all.mot.num_ignored_gt, 0);
+
+  const ObjectMetrics m = ComputeObjectMetrics(gt, est, {}, std::nullopt, ignored);
+  EXPECT_EQ(m.mot.num_ignored_gt, 30);
+  EXPECT_EQ(m.mot.num_ignored_est, 10);  // track 5 in frames 0-9
+  EXPECT_EQ(m.mot.num_gt, 10);
+  EXPECT_EQ(m.mot.num_matches, 10);
+  EXPECT_EQ(m.mot.num_misses, 0);
+  EXPECT_EQ(m.mot.num_false_positives, 20);  // id 9 stays a false positive
+  // IDF1 = 2 IDTP / (2 IDTP + IDFP + IDFN) = 20 / (20 + 20 + 0).
+  EXPECT_NEAR(*m.mot.idf1, 0.5, 1e-12);
+  EXPECT_EQ(m.detection.front().false_negatives, 0);
+  EXPECT_EQ(m.detection.front().false_positives, 20);
+  // Car 1's errors are over its counted frames only; car 2 has none and is not listed.
+  ASSERT_EQ(m.objects.size(), 1u);
+  const ObjectErrors& o = ObjectWithId(m, 1);
+  EXPECT_EQ(o.num_frames, 10);
+  EXPECT_EQ(o.num_track_frames, 10);
+  EXPECT_NEAR(*o.centre_ate_m, 0.0, 1e-12);
+  EXPECT_NEAR(*ObjectWithId(all, 1).centre_ate_m, std::sqrt(0.5 * 0.25), 1e-12);
+}
+
+TEST(ObjectMetricsTest, IgnoredBelowHeightMarksShortBoxes) {
+  std::vector<io::ObjectPoseRow> boxes;
+  for (const auto& [frame, id, height] : {std::tuple{0, 1, 24.9}, std::tuple{0, 2, 25.0}, std::tuple{3, 1, 80.0}}) {
+    io::ObjectPoseRow row;
+    row.frame = frame;
+    row.object_id = id;
+    row.box = cv::Rect2d(10, 20, 30, height);
+    boxes.push_back(row);
+  }
+  EXPECT_EQ(IgnoredBelowHeight(boxes, 25.0), (IgnoredObjects{{0, 1}}));
+  EXPECT_TRUE(IgnoredBelowHeight(boxes, 0.0).empty());
 }
 
 TEST(ObjectMetricsTest, EmptyInputHasAbsentScores) {
