@@ -123,6 +123,7 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     const std::filesystem::path gt_file = FileOrInFolder(a->gt, "objects_gt.csv");
     const auto gt = io::ReadObjectsGt(gt_file);
     const auto est = io::ReadObjectTrajectories(FileOrInFolder(a->est, "object_trajectories.csv"));
+    if (!(a->min_height_px >= 0.0)) throw InputError(fmt::format("--min-height-px must be >= 0, got {}", a->min_height_px));
     eval::IgnoredObjects ignored;
     if (a->min_height_px > 0.0) {
       ignored = eval::IgnoredBelowHeight(io::ReadObjectPoses(gt_file.parent_path() / "object_pose.txt"), a->min_height_px);

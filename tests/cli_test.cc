@@ -113,6 +113,9 @@ TEST(CliTest, RunWritesObjectsThatEvalObjectsScoresInTheGroundTruthWorld) {
   const nlohmann::json none = nlohmann::json::parse(std::ifstream(json));
   EXPECT_EQ(none["mot"]["num_gt"].get<int>(), 0);
   EXPECT_EQ(none["mot"]["num_ignored_gt"].get<int>(), j["mot"]["num_gt"].get<int>());
+  r = RunDynoflow("eval objects --gt " + seq + " --est " + out + " --min-height-px -1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--min-height-px"));
   // The boxes come from the sequence's object_pose.txt; without it the error names the file.
   std::filesystem::remove(dir.path() / "seq" / "object_pose.txt");
   r = RunDynoflow("eval objects --gt " + seq + " --est " + out + " --min-height-px 25");
