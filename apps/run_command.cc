@@ -87,9 +87,9 @@ void AddRunCommand(CLI::App& app) {
     pipeline::RunSummary s;
     try {
       s = pipeline::RunSequence(*dataset, options, run);
-    } catch (const InputError&) {
-      fmt::print(stderr, "the outputs of the frames before the error are in {} (summary.json: \"error\")\n",
-                 args->out);
+    } catch (const pipeline::RunStopped& e) {
+      fmt::print(stderr, "the outputs of the {} frame(s) before the error are in {} (summary.json: \"error\")\n",
+                 e.frames_written(), args->out);
       throw;
     }
     fmt::print("processed {} frames in {:.2f} s ({} with a pose); wrote {} to {}\n", s.frames, s.wall_s,

@@ -37,6 +37,7 @@ CommandResult RunDynoflow(const std::string& args) {
 }
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 TEST(CliTest, SynthRunEvalChain) {
   test::TempDir dir;
@@ -199,6 +200,20 @@ TEST(CliTest, CorruptImageIsReportedOnRun) {
   const auto r = RunDynoflow("run --dataset dynoflow --path " + seq + " --out " + (dir.path() / "run").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("000001.png"));
+  EXPECT_THAT(r.output, HasSubstr("the outputs of the 1 frame(s) before the error are in"));
+}
+
+// Options that do not fit the sequence fail before the first frame: nothing written, nothing claimed.
+TEST(CliTest, ModeTheSequenceCannotRunIsAnErrorBeforeAnyOutput) {
+  test::TempDir dir;
+  const std::string seq = (dir.path() / "seq").string();
+  ASSERT_EQ(RunDynoflow("synth --preset indoor --frames 3 --seed 1 --out " + seq).exit_code, 0);
+  const auto out = dir.path() / "run";
+  const auto r = RunDynoflow("run --path " + seq + " --mode stereo --out " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("stereo odometry needs a stereo sequence"));
+  EXPECT_THAT(r.output, Not(HasSubstr("outputs")));
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(CliTest, EvalTrajRejectsMalformedFile) {

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <exception>
+#include <optional>
 #include <type_traits>
 #include <unordered_map>
 #include <fstream>
@@ -347,8 +347,8 @@ FrameResult Pipeline::Process(const io::FrameInput& frame) {
 RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& options, const RunOptions& run) {
   const auto start = std::chrono::steady_clock::now();
   const io::SequenceInfo& info = dataset.Info();
-  std::filesystem::create_directories(run.out_dir);
   Pipeline pipeline(info, options);
+  std::filesystem::create_directories(run.out_dir);
 
   const size_t n = run.max_frames < 0 ? dataset.Size() : std::min(dataset.Size(), static_cast<size_t>(run.max_frames));
   RunSummary summary;
@@ -366,8 +366,7 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
   TimingStats io_timings;
   // Bad input in a frame (a missing or corrupt file) ends the run there: the frames before it are written,
   // then the error is raised.
-  std::exception_ptr failure;
-  std::string failure_message;
+  std::optional<std::string> failure;  // the message of the InputError that stopped the run
   for (size_t i = 0; i < n; ++i) {
     io::FrameInput frame;
     FrameResult r;
@@ -378,8 +377,7 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
       }
       r = pipeline.Process(frame);
     } catch (const InputError& e) {
-      failure = std::current_exception();
-      failure_message = e.what();
+      failure = e.what();
       break;
     }
     if (frame.T_w_c_gt) gt_trajectory.Add(frame.t_ns, body_frame ? *frame.T_w_c_gt * T_c_b : *frame.T_w_c_gt);
@@ -406,7 +404,7 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
   }
   if (failure) {
     summary.warnings.push_back(
-        fmt::format("stopped at frame {} of {}: {}", summary.frames, n, failure_message));
+        fmt::format("stopped at frame {} of {}: {}", summary.frames, n, *failure));
   }
 
   const auto out = [&](const std::string& name) {
@@ -454,11 +452,11 @@ RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& option
       {"global_ba", global_ba},
       {"wall_s", summary.wall_s},
       {"warnings", summary.warnings},
-      {"error", failure ? nlohmann::json(failure_message) : nlohmann::json()},
+      {"error", failure ? nlohmann::json(*failure) : nlohmann::json()},
   };
   summary.written.push_back("summary.json");
   io::WriteJsonFile(run.out_dir / "summary.json", j);
-  if (failure) std::rethrow_exception(failure);
+  if (failure) throw RunStopped(*failure, summary.frames);
   return summary;
 }
 

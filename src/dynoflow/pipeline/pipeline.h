@@ -15,6 +15,7 @@
 #include <nlohmann/json_fwd.hpp>
 #include <opencv2/core.hpp>
 
+#include "dynoflow/common/error.h"
 #include "dynoflow/common/ids.h"
 #include "dynoflow/common/status.h"
 #include "dynoflow/common/timing.h"
@@ -173,7 +174,20 @@ struct RunSummary {
 // object_trajectories.csv and objects.txt (KITTI tracking labels). Frames without a pose are left out of the
 // trajectories and counted in a warning.
 // An InputError in a frame (missing or corrupt file) ends the run: the outputs of the frames before it are
-// written (summary.json names the error under "error" and in its warnings), then the error is rethrown.
+// written (summary.json names the error under "error" and in its warnings), then RunStopped is raised with
+// the error's message. An InputError before the first frame (options that do not fit the sequence) is
+// raised before anything is written.
 RunSummary RunSequence(const io::Dataset& dataset, const PipelineOptions& options, const RunOptions& run);
+
+// The InputError of a frame that ended RunSequence, raised after the outputs of the frames before it.
+class RunStopped : public InputError {
+ public:
+  RunStopped(const std::string& message, size_t frames_written)
+      : InputError(message), frames_written_(frames_written) {}
+  size_t frames_written() const { return frames_written_; }
+
+ private:
+  size_t frames_written_ = 0;
+};
 
 }  // namespace dynoflow::pipeline

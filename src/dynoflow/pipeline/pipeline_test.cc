@@ -135,12 +135,15 @@ TEST(PipelineTest, FrameThatCannotBeReadEndsTheRunAfterWritingTheFramesBeforeIt)
   RunOptions run;
   run.out_dir = dir.path() / "out";
   std::string message;
+  size_t frames_written = 0;
   try {
     RunSequence(FailingDataset(8, 5), Baseline(), run);
-  } catch (const InputError& e) {
+  } catch (const RunStopped& e) {
     message = e.what();
+    frames_written = e.frames_written();
   }
   EXPECT_NE(message.find("frames/5.png: cannot decode image"), std::string::npos) << message;
+  EXPECT_EQ(frames_written, 5u);
   const io::Trajectory tum = io::ReadTrajectory(run.out_dir / "camera_trajectory.tum", io::TrajectoryFormat::kTum);
   EXPECT_EQ(tum.size(), 5u);
   const nlohmann::json summary = io::ReadJsonFile(run.out_dir / "summary.json");
