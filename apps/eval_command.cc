@@ -13,6 +13,7 @@
 #include "dynoflow/eval/trajectory_metrics.h"
 #include "dynoflow/io/image_io.h"
 #include "dynoflow/io/json_io.h"
+#include "dynoflow/io/kitti_labels.h"
 #include "dynoflow/io/object_io.h"
 #include "dynoflow/io/trajectory.h"
 
@@ -98,8 +99,10 @@ void AddObjectsEvalCommand(CLI::App& eval) {
   cmd->add_option("--max-distance", a->max_distance_m, "centre distance gate (m) for --criterion centre")->capture_default_str();
   cmd->add_option("--min-frames", a->min_frames, "objects seen fewer frames are left out of the medians")->capture_default_str();
   cmd->add_option("--min-height-px", a->min_height_px,
-                  "ground-truth objects whose 2D box (object_pose.txt beside objects_gt.csv) is shorter are "
-                  "don't care in that frame, as KITTI's DontCare (its benchmarks: 25); 0 = every object counts")
+                  "as KITTI's tracking benchmark (25): ground-truth objects whose 2D box (object_pose.txt beside "
+                  "objects_gt.csv) is shorter are don't care in that frame, and estimates whose 2D box (objects.txt "
+                  "beside object_trajectories.csv) is at most this tall are left out unless matched; 0 = every "
+                  "object counts")
       ->capture_default_str();
   cmd->add_option("--camera-align", a->camera_align,
                   "when --est is a run folder: map its world onto the ground truth's by aligning "
@@ -122,11 +125,14 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     }
     const std::filesystem::path gt_file = FileOrInFolder(a->gt, "objects_gt.csv");
     const auto gt = io::ReadObjectsGt(gt_file);
-    const auto est = io::ReadObjectTrajectories(FileOrInFolder(a->est, "object_trajectories.csv"));
+    const std::filesystem::path est_file = FileOrInFolder(a->est, "object_trajectories.csv");
+    const auto est = io::ReadObjectTrajectories(est_file);
     if (!(a->min_height_px >= 0.0)) throw InputError(fmt::format("--min-height-px must be >= 0, got {}", a->min_height_px));
-    eval::IgnoredObjects ignored;
+    eval::DontCare dont_care;
     if (a->min_height_px > 0.0) {
-      ignored = eval::IgnoredBelowHeight(io::ReadObjectPoses(gt_file.parent_path() / "object_pose.txt"), a->min_height_px);
+      dont_care = eval::DontCareBelowHeight(io::ReadObjectPoses(gt_file.parent_path() / "object_pose.txt"),
+                                            io::ParseKittiLabels(est_file.parent_path() / "objects.txt"),
+                                            a->min_height_px);
     }
     eval::ObjectMetricsOptions o;
     if (a->criterion == "iou3d") {
@@ -140,7 +146,7 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     o.max_centre_distance_m = a->max_distance_m;
     o.min_frames_for_median = a->min_frames;
     if (const Status s = o.Validate(); !s.ok()) throw InputError(s.message());
-    const eval::ObjectMetrics m = eval::ComputeObjectMetrics(gt, est, o, S_gt_est, ignored);
+    const eval::ObjectMetrics m = eval::ComputeObjectMetrics(gt, est, o, S_gt_est, dont_care);
     Report(m.FormatTable(), m.ToJson(), a->json);
   });
 }

@@ -28,7 +28,7 @@ struct Object {
   io::ObjectClass cls = io::ObjectClass::kUnknown;
   geometry::SE3d T_w_o;
   OrientedBox box;
-  bool ignored = false;  // a "don't care" ground-truth object
+  bool ignored = false;  // a "don't care" ground-truth object, or a small estimate left out unless matched
 };
 
 // The objects of one frame and their pairwise quantities, ground truth in rows, estimates in columns.
@@ -55,13 +55,13 @@ void InsertUnique(std::set<std::pair<int64_t, int64_t>>& seen, int64_t frame, in
 
 std::map<int64_t, Frame> GroupByFrame(const std::vector<io::ObjectGtRow>& gt,
                                       const std::vector<io::ObjectTrajectoryRow>& est,
-                                      const std::optional<geometry::Sim3d>& S_gt_est, const IgnoredObjects& ignored) {
+                                      const std::optional<geometry::Sim3d>& S_gt_est, const DontCare& dont_care) {
   std::map<int64_t, Frame> frames;
   std::set<std::pair<int64_t, int64_t>> seen_gt, seen_est;
   for (const io::ObjectGtRow& row : gt) {
     InsertUnique(seen_gt, row.frame, row.object_id, "ground-truth objects");
     frames[row.frame].gt.push_back({row.object_id, row.cls, row.T_w_o, ObjectBox(row.T_w_o, row.size),
-                                    ignored.count({row.frame, row.object_id}) > 0});
+                                    dont_care.gt.count({row.frame, row.object_id}) > 0});
   }
   for (const io::ObjectTrajectoryRow& row : est) {
     InsertUnique(seen_est, row.frame, row.object_id, "estimated objects");
@@ -71,7 +71,8 @@ std::map<int64_t, Frame> GroupByFrame(const std::vector<io::ObjectGtRow>& gt,
       T_w_o = (*S_gt_est * geometry::Sim3d::FromSE3(T_w_o)).ToSE3();
       size *= S_gt_est->scale();
     }
-    frames[row.frame].est.push_back({row.object_id, row.cls, T_w_o, ObjectBox(T_w_o, size)});
+    frames[row.frame].est.push_back({row.object_id, row.cls, T_w_o, ObjectBox(T_w_o, size),
+                                     dont_care.estimates.count({row.frame, row.object_id}) > 0});
   }
   return frames;
 }
@@ -101,14 +102,19 @@ void ComputePairwise(const ObjectMetricsOptions& options, Frame& frame) {
 }
 
 // Takes the "don't care" ground-truth objects out of a frame, with the estimates the frame's gated
-// assignment matches to them; adds the numbers taken out to `mot`.
+// assignment matches to them, and the small estimates it matches to nothing; adds the numbers taken out to
+// `mot`.
 void DropIgnored(const ObjectMetricsOptions& options, Frame& frame, MotScores& mot) {
-  if (std::none_of(frame.gt.begin(), frame.gt.end(), [](const Object& g) { return g.ignored; })) return;
-  std::vector<bool> drop_est(frame.est.size(), false);
-  for (const AssignedPair& p : SolveAssignment(frame.cost)) {
-    if (frame.gt[p.row].ignored) drop_est[p.col] = true;
+  const auto ignored = [](const Object& o) { return o.ignored; };
+  if (std::none_of(frame.gt.begin(), frame.gt.end(), ignored) &&
+      std::none_of(frame.est.begin(), frame.est.end(), ignored)) {
+    return;
   }
-  const auto gt_end = std::remove_if(frame.gt.begin(), frame.gt.end(), [](const Object& g) { return g.ignored; });
+  // Small estimates go unless matched; matched ones go with a don't-care match.
+  std::vector<bool> drop_est(frame.est.size());
+  for (size_t j = 0; j < frame.est.size(); ++j) drop_est[j] = frame.est[j].ignored;
+  for (const AssignedPair& p : SolveAssignment(frame.cost)) drop_est[p.col] = frame.gt[p.row].ignored;
+  const auto gt_end = std::remove_if(frame.gt.begin(), frame.gt.end(), ignored);
   mot.num_ignored_gt += frame.gt.end() - gt_end;
   frame.gt.erase(gt_end, frame.gt.end());
   std::vector<Object> kept;
@@ -306,12 +312,17 @@ std::string Num(const std::optional<double>& v, int precision = 3) {
 
 }  // namespace
 
-IgnoredObjects IgnoredBelowHeight(const std::vector<io::ObjectPoseRow>& boxes, double min_height_px) {
-  IgnoredObjects ignored;
-  for (const io::ObjectPoseRow& row : boxes) {
-    if (row.box.height < min_height_px) ignored.emplace(row.frame, row.object_id);
+DontCare DontCareBelowHeight(const std::vector<io::ObjectPoseRow>& gt_boxes,
+                             const std::vector<io::KittiLabel>& estimated_boxes, double min_height_px) {
+  DontCare dont_care;
+  if (!(min_height_px > 0.0)) return dont_care;
+  for (const io::ObjectPoseRow& row : gt_boxes) {
+    if (row.box.height < min_height_px) dont_care.gt.emplace(row.frame, row.object_id);
   }
-  return ignored;
+  for (const io::KittiLabel& label : estimated_boxes) {
+    if (!label.IsDontCare() && label.y2 - label.y1 <= min_height_px) dont_care.estimates.emplace(label.frame, label.track_id);
+  }
+  return dont_care;
 }
 
 Status ObjectMetricsOptions::Validate() const {
@@ -327,10 +338,10 @@ Status ObjectMetricsOptions::Validate() const {
 ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
                                    const std::vector<io::ObjectTrajectoryRow>& est,
                                    const ObjectMetricsOptions& options,
-                                   const std::optional<geometry::Sim3d>& S_gt_est, const IgnoredObjects& ignored) {
+                                   const std::optional<geometry::Sim3d>& S_gt_est, const DontCare& dont_care) {
   const Status valid = options.Validate();
   DYNOFLOW_CHECK(valid.ok()) << valid.message();
-  std::map<int64_t, Frame> frames = GroupByFrame(gt, est, S_gt_est, ignored);
+  std::map<int64_t, Frame> frames = GroupByFrame(gt, est, S_gt_est, dont_care);
   MotScores ignored_counts;
   for (auto& [frame_id, frame] : frames) {
     ComputePairwise(options, frame);
@@ -454,8 +465,9 @@ std::string ObjectMetrics::FormatTable() const {
                      Num(mot.idf1), mot.id_switches, mot.fragmentations);
   out += fmt::format("  ground truth {}  matches {}  false positives {}  misses {}\n", mot.num_gt, mot.num_matches,
                      mot.num_false_positives, mot.num_misses);
-  if (mot.num_ignored_gt > 0) {
-    out += fmt::format("  left out as don't care: {} ground-truth objects, {} estimates matched to them\n",
+  if (mot.num_ignored_gt > 0 || mot.num_ignored_est > 0) {
+    out += fmt::format("  left out as don't care: {} ground-truth objects, {} estimates (matched to them, or small "
+                       "and matched to nothing)\n",
                        mot.num_ignored_gt, mot.num_ignored_est);
   }
   for (const DetectionScores& d : detection) {

@@ -24,11 +24,13 @@
 // Identities (IDF1) use py-motmetrics' global assignment: the ground-truth and estimated ids are matched
 // one-to-one so that the number of frames where the two objects pass the gate together (IDTP) is largest.
 //
-// Ground-truth objects may be marked "don't care" in some frames (KITTI's DontCare: in its labels, objects too
-// small or too far to annotate; IgnoredBelowHeight marks those whose 2D box is shorter than KITTI's 25 px).
-// In such a frame the object and the estimate matched to it (the gated one-to-one assignment of that frame)
-// are left out of every score: neither a miss, a match nor a false positive, and not part of the object's
-// errors or frame count. Estimates matched to no object stay false positives.
+// Objects may be left out of the scores as KITTI's tracking benchmark leaves them out (DontCare):
+//   - a ground-truth object marked "don't care" in a frame (KITTI's labels: too small or too far to
+//     annotate; DontCareBelowHeight: a 2D box shorter than KITTI's 25 px), with the estimate matched to it
+//     by that frame's gated one-to-one assignment: neither a miss, a match nor a false positive, and not
+//     part of the object's errors or frame count;
+//   - a small estimate (KITTI's devkit: a 2D box of at most 25 px) matched to no ground-truth object: not a
+//     false positive. Matched, it counts as any other.
 
 #include <cstdint>
 #include <optional>
@@ -41,6 +43,7 @@
 
 #include "dynoflow/common/status.h"
 #include "dynoflow/geometry/sim3.h"
+#include "dynoflow/io/kitti_labels.h"
 #include "dynoflow/io/object_io.h"
 
 namespace dynoflow::eval {
@@ -94,7 +97,7 @@ struct MotScores {
   int64_t num_false_positives = 0;
   int64_t num_misses = 0;
   int64_t num_ignored_gt = 0;   // "don't care" ground-truth objects summed over frames (not in num_gt)
-  int64_t num_ignored_est = 0;  // estimates matched to them, left out
+  int64_t num_ignored_est = 0;  // estimates left out: matched to those, or small and matched to nothing
   int64_t id_switches = 0;
   int64_t fragmentations = 0;
   std::optional<double> mota;  // 1 - (misses + false positives + id switches) / num_gt
@@ -131,22 +134,27 @@ struct ObjectMetrics {
   std::string FormatTable() const;
 };
 
-// (frame, ground-truth object id) pairs marked "don't care".
-using IgnoredObjects = std::set<std::pair<int64_t, int64_t>>;
+// What is left out of the scores (above), as (frame, object id) pairs.
+struct DontCare {
+  std::set<std::pair<int64_t, int64_t>> gt;         // ground-truth objects, with the estimates matched to them
+  std::set<std::pair<int64_t, int64_t>> estimates;  // estimates left out when matched to nothing
+};
 
-// The objects whose 2D box (e.g. io::ReadObjectPoses of a dynoflow sequence's object_pose.txt) is shorter
-// than min_height_px in a frame; none for min_height_px <= 0.
-IgnoredObjects IgnoredBelowHeight(const std::vector<io::ObjectPoseRow>& boxes, double min_height_px);
+// KITTI's rule: the ground-truth objects whose 2D box (io::ReadObjectPoses of a dynoflow sequence's
+// object_pose.txt) is shorter than min_height_px, and the estimates whose 2D box (io::ParseKittiLabels of a
+// run's objects.txt) is at most min_height_px tall. Nothing for min_height_px <= 0.
+DontCare DontCareBelowHeight(const std::vector<io::ObjectPoseRow>& gt_boxes,
+                             const std::vector<io::KittiLabel>& estimated_boxes, double min_height_px);
 
 // Ground truth and estimates may list frames in any order; a frame with no row has no object. An (frame, id)
 // pair that appears twice is an InputError. S_gt_est, when given (e.g. TrajectoryMetrics::S_gt_est of the
 // camera trajectory), maps the estimated world frame onto the ground-truth one and is applied to every
-// estimated pose (its scale also to the sizes) before matching. `ignored` marks ground-truth objects "don't
-// care" (above); pairs without a ground-truth row are unused.
+// estimated pose (its scale also to the sizes) before matching. `dont_care` leaves objects out (above);
+// pairs without a row are unused.
 ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
                                    const std::vector<io::ObjectTrajectoryRow>& est,
                                    const ObjectMetricsOptions& options = {},
                                    const std::optional<geometry::Sim3d>& S_gt_est = std::nullopt,
-                                   const IgnoredObjects& ignored = {});
+                                   const DontCare& dont_care = {});
 
 }  // namespace dynoflow::eval

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <set>
 #include <tuple>
+#include <utility>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -339,15 +341,15 @@ TEST(ObjectMetricsTest, DontCareObjectsAndTheirMatchesAreLeftOut) {
   // false positive in every frame.
   std::vector<io::ObjectGtRow> gt;
   std::vector<io::ObjectTrajectoryRow> est;
-  IgnoredObjects ignored;
+  DontCare ignored;
   for (int64_t k = 0; k < 20; ++k) {
     gt.push_back(Gt(k, 1, Car1(k)));
     gt.push_back(Gt(k, 2, Car2(k)));
     const Eigen::Vector3d offset(k < 10 ? 0.5 : 0.0, 0, 0);
     est.push_back(Est(k, 5, SE3d(Car1(k).so3(), Car1(k).translation() + offset)));
     est.push_back(Est(k, 9, Pose({50, 0, 50})));
-    if (k < 10) ignored.emplace(k, 1);
-    ignored.emplace(k, 2);
+    if (k < 10) ignored.gt.emplace(k, 1);
+    ignored.gt.emplace(k, 2);
   }
   const ObjectMetrics all = ComputeObjectMetrics(gt, est);
   EXPECT_EQ(all.mot.num_gt, 40);
@@ -375,17 +377,56 @@ TEST(ObjectMetricsTest, DontCareObjectsAndTheirMatchesAreLeftOut) {
   EXPECT_NEAR(*ObjectWithId(all, 1).centre_ate_m, std::sqrt(0.5 * 0.25), 1e-12);
 }
 
-TEST(ObjectMetricsTest, IgnoredBelowHeightMarksShortBoxes) {
-  std::vector<io::ObjectPoseRow> boxes;
+TEST(ObjectMetricsTest, SmallEstimatesAreLeftOutUnlessMatched) {
+  // Estimate 5 follows car 1; estimate 9 is a false positive far from it. Both are small in frames 0-4.
+  std::vector<io::ObjectGtRow> gt;
+  std::vector<io::ObjectTrajectoryRow> est;
+  DontCare small;
+  for (int64_t k = 0; k < 10; ++k) {
+    gt.push_back(Gt(k, 1, Car1(k)));
+    est.push_back(Est(k, 5, Car1(k)));
+    est.push_back(Est(k, 9, Pose({50, 0, 50})));
+    if (k < 5) {
+      small.estimates.emplace(k, 5);
+      small.estimates.emplace(k, 9);
+    }
+  }
+  const ObjectMetrics m = ComputeObjectMetrics(gt, est, {}, std::nullopt, small);
+  EXPECT_EQ(m.mot.num_matches, 10);  // matched, a small estimate counts
+  EXPECT_EQ(m.mot.num_false_positives, 5);
+  EXPECT_EQ(m.mot.num_ignored_est, 5);
+  EXPECT_EQ(m.mot.num_ignored_gt, 0);
+  EXPECT_EQ(m.detection.front().false_positives, 5);
+  // IDF1 = 2 * 10 / (2 * 10 + 5 + 0).
+  EXPECT_NEAR(*m.mot.idf1, 20.0 / 25.0, 1e-12);
+}
+
+TEST(ObjectMetricsTest, DontCareBelowHeightFollowsKitti) {
+  std::vector<io::ObjectPoseRow> gt_boxes;
   for (const auto& [frame, id, height] : {std::tuple{0, 1, 24.9}, std::tuple{0, 2, 25.0}, std::tuple{3, 1, 80.0}}) {
     io::ObjectPoseRow row;
     row.frame = frame;
     row.object_id = id;
     row.box = cv::Rect2d(10, 20, 30, height);
-    boxes.push_back(row);
+    gt_boxes.push_back(row);
   }
-  EXPECT_EQ(IgnoredBelowHeight(boxes, 25.0), (IgnoredObjects{{0, 1}}));
-  EXPECT_TRUE(IgnoredBelowHeight(boxes, 0.0).empty());
+  std::vector<io::KittiLabel> est_boxes;
+  for (const auto& [frame, id, height] : {std::tuple{0, 7, 25.0}, std::tuple{0, 8, 25.5}, std::tuple{1, -1, 5.0}}) {
+    io::KittiLabel label;
+    label.frame = frame;
+    label.track_id = id;
+    label.type = id < 0 ? "DontCare" : "Car";
+    label.y1 = 100;
+    label.y2 = 100 + height;
+    est_boxes.push_back(label);
+  }
+  // Ground truth shorter than the limit; estimates at most as tall (KITTI's devkit); DontCare labels unused.
+  const DontCare d = DontCareBelowHeight(gt_boxes, est_boxes, 25.0);
+  EXPECT_EQ(d.gt, (std::set<std::pair<int64_t, int64_t>>{{0, 1}}));
+  EXPECT_EQ(d.estimates, (std::set<std::pair<int64_t, int64_t>>{{0, 7}}));
+  const DontCare none = DontCareBelowHeight(gt_boxes, est_boxes, 0.0);
+  EXPECT_TRUE(none.gt.empty());
+  EXPECT_TRUE(none.estimates.empty());
 }
 
 TEST(ObjectMetricsTest, EmptyInputHasAbsentScores) {
