@@ -110,6 +110,7 @@ void AddObjectsEvalCommand(CLI::App& eval) {
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write the metrics as JSON to this file");
   cmd->callback([a] {
+    if (!(a->min_height_px >= 0.0)) throw InputError(fmt::format("--min-height-px must be >= 0, got {}", a->min_height_px));
     // A run folder's objects live in the estimate's world (its first camera): the camera alignment maps them.
     std::optional<geometry::Sim3d> S_gt_est;
     const std::filesystem::path run(a->est);
@@ -127,7 +128,6 @@ void AddObjectsEvalCommand(CLI::App& eval) {
     const auto gt = io::ReadObjectsGt(gt_file);
     const std::filesystem::path est_file = FileOrInFolder(a->est, "object_trajectories.csv");
     const auto est = io::ReadObjectTrajectories(est_file);
-    if (!(a->min_height_px >= 0.0)) throw InputError(fmt::format("--min-height-px must be >= 0, got {}", a->min_height_px));
     eval::DontCare dont_care;
     if (a->min_height_px > 0.0) {
       dont_care = eval::DontCareBelowHeight(io::ReadObjectPoses(gt_file.parent_path() / "object_pose.txt"),

@@ -102,9 +102,9 @@ void ComputePairwise(const ObjectMetricsOptions& options, Frame& frame) {
 }
 
 // Takes the "don't care" ground-truth objects out of a frame, with the estimates the frame's gated
-// assignment matches to them, and the small estimates it matches to nothing; adds the numbers taken out to
-// `mot`.
-void DropIgnored(const ObjectMetricsOptions& options, Frame& frame, MotScores& mot) {
+// assignment matches to them, and the small estimates it matches to nothing (the pairwise matrices keep the
+// rows and columns left); adds the numbers taken out to the counts.
+void DropIgnored(Frame& frame, int64_t& num_ignored_gt, int64_t& num_ignored_est) {
   const auto ignored = [](const Object& o) { return o.ignored; };
   if (std::none_of(frame.gt.begin(), frame.gt.end(), ignored) &&
       std::none_of(frame.est.begin(), frame.est.end(), ignored)) {
@@ -114,16 +114,23 @@ void DropIgnored(const ObjectMetricsOptions& options, Frame& frame, MotScores& m
   std::vector<bool> drop_est(frame.est.size());
   for (size_t j = 0; j < frame.est.size(); ++j) drop_est[j] = frame.est[j].ignored;
   for (const AssignedPair& p : SolveAssignment(frame.cost)) drop_est[p.col] = frame.gt[p.row].ignored;
-  const auto gt_end = std::remove_if(frame.gt.begin(), frame.gt.end(), ignored);
-  mot.num_ignored_gt += frame.gt.end() - gt_end;
-  frame.gt.erase(gt_end, frame.gt.end());
-  std::vector<Object> kept;
-  for (size_t j = 0; j < frame.est.size(); ++j) {
-    if (!drop_est[j]) kept.push_back(frame.est[j]);
+  std::vector<int> rows, cols;
+  for (size_t i = 0; i < frame.gt.size(); ++i) {
+    if (!frame.gt[i].ignored) rows.push_back(static_cast<int>(i));
   }
-  mot.num_ignored_est += static_cast<int64_t>(frame.est.size() - kept.size());
-  frame.est = std::move(kept);
-  ComputePairwise(options, frame);
+  for (size_t j = 0; j < frame.est.size(); ++j) {
+    if (!drop_est[j]) cols.push_back(static_cast<int>(j));
+  }
+  if (rows.size() == frame.gt.size() && cols.size() == frame.est.size()) return;
+  num_ignored_gt += static_cast<int64_t>(frame.gt.size() - rows.size());
+  num_ignored_est += static_cast<int64_t>(frame.est.size() - cols.size());
+  std::vector<Object> gt, est;
+  for (const int i : rows) gt.push_back(frame.gt[i]);
+  for (const int j : cols) est.push_back(frame.est[j]);
+  frame.gt = std::move(gt);
+  frame.est = std::move(est);
+  frame.iou = Eigen::MatrixXd(frame.iou(rows, cols));
+  frame.cost = Eigen::MatrixXd(frame.cost(rows, cols));
 }
 
 DetectionScores ScoreDetections(const std::map<int64_t, Frame>& frames, const ObjectMetricsOptions& options,
@@ -342,10 +349,10 @@ ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
   const Status valid = options.Validate();
   DYNOFLOW_CHECK(valid.ok()) << valid.message();
   std::map<int64_t, Frame> frames = GroupByFrame(gt, est, S_gt_est, dont_care);
-  MotScores ignored_counts;
+  int64_t num_ignored_gt = 0, num_ignored_est = 0;
   for (auto& [frame_id, frame] : frames) {
     ComputePairwise(options, frame);
-    DropIgnored(options, frame, ignored_counts);
+    DropIgnored(frame, num_ignored_gt, num_ignored_est);
   }
 
   ObjectMetrics metrics;
@@ -357,8 +364,8 @@ ObjectMetrics ComputeObjectMetrics(const std::vector<io::ObjectGtRow>& gt,
   }
   std::map<int64_t, std::vector<Appearance>> appearances;
   metrics.mot = MatchOverTime(frames, options, appearances);
-  metrics.mot.num_ignored_gt = ignored_counts.num_ignored_gt;
-  metrics.mot.num_ignored_est = ignored_counts.num_ignored_est;
+  metrics.mot.num_ignored_gt = num_ignored_gt;
+  metrics.mot.num_ignored_est = num_ignored_est;
   ScoreIdentities(frames, metrics.mot);
 
   std::map<int64_t, io::ObjectClass> gt_class;
