@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 #include <utility>
 
 #include <Eigen/Cholesky>
@@ -284,12 +285,69 @@ Status PointCuboidOptions::Validate() const {
   if (!(percentile >= 0.0 && percentile < 0.5)) return Status::Error("percentile must be in [0, 0.5)");
   if (min_points < 3) return Status::Error("min_points must be >= 3");
   if (!(edge_closeness_floor_m > 0)) return Status::Error("edge_closeness_floor_m must be > 0");
+  if (!(min_noise_m > 0)) return Status::Error("min_noise_m must be > 0");
+  if (!(outlier_share >= 0.0 && outlier_share < 1.0)) return Status::Error("outlier_share must be in [0, 1)");
+  if (max_extent_points < 2) return Status::Error("max_extent_points must be >= 2");
   return Status::Ok();
+}
+
+std::pair<double, double> BlurredUniformEnds(const std::vector<double>& x, const std::vector<double>& sigma,
+                                             double outlier_share, int max_points) {
+  DYNOFLOW_CHECK(!x.empty() && x.size() == sigma.size());
+  // Many values: every stride-th first (at most 4 max_points of them to sort).
+  const size_t stride = std::max<size_t>(1, x.size() / (4 * static_cast<size_t>(max_points)));
+  std::vector<size_t> order;
+  order.reserve(x.size() / stride + 1);
+  for (size_t i = 0; i < x.size(); i += stride) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](size_t i, size_t j) { return x[i] < x[j]; });
+  const size_t n = std::min(order.size(), static_cast<size_t>(max_points));
+  std::vector<double> v(n), s(n);
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = order[n == 1 ? 0 : k * (order.size() - 1) / (n - 1)];
+    v[k] = x[i];
+    s[k] = sigma[i];
+  }
+  const double lo = v.front(), hi = v.back(), mid = v[n / 2];
+  if (!(hi > lo)) return {lo, hi};
+  const double outlier_density = outlier_share / (hi - lo);
+  const auto log_likelihood = [&](double a, double b) {
+    const double width = std::max(b - a, 1e-9);
+    double sum = 0.0;
+    for (size_t k = 0; k < n; ++k) {
+      // P(a <= x_true <= b) for x_true ~ N(v_k, s_k), over the width: the blurred uniform's density.
+      const double inside = 0.5 * (std::erfc((a - v[k]) / (std::numbers::sqrt2 * s[k])) -
+                                   std::erfc((b - v[k]) / (std::numbers::sqrt2 * s[k])));
+      sum += std::log((1.0 - outlier_share) * inside / width + outlier_density);
+    }
+    return sum;
+  };
+  // Golden-section search for the maximum over [from, to]: the likelihood is unimodal in each end.
+  const auto search = [](double from, double to, const auto& f) {
+    constexpr double kInvPhi = 0.6180339887498949;
+    double c = to - kInvPhi * (to - from), d = from + kInvPhi * (to - from);
+    double fc = f(c), fd = f(d);
+    for (int it = 0; it < 16; ++it) {  // to 0.05 % of the interval
+      if (fc > fd) {
+        to = d, d = c, fd = fc;
+        c = to - kInvPhi * (to - from), fc = f(c);
+      } else {
+        from = c, c = d, fc = fd;
+        d = from + kInvPhi * (to - from), fd = f(d);
+      }
+    }
+    return 0.5 * (from + to);
+  };
+  double a = lo, b = hi;
+  for (int round = 0; round < 2; ++round) {
+    a = search(lo, mid, [&](double t) { return log_likelihood(t, b); });
+    b = search(mid, hi, [&](double t) { return log_likelihood(a, t); });
+  }
+  return {a, b};
 }
 
 Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x, const Eigen::Vector3d& up_x,
                                    const std::optional<Eigen::Vector3d>& heading_x,
-                                   const PointCuboidOptions& options) {
+                                   const PointCuboidOptions& options, const std::vector<PointNoise>* noise) {
   const Status status = options.Validate();
   DYNOFLOW_CHECK(status.ok()) << "invalid PointCuboidOptions: " << status.message();
   if (static_cast<int>(points_x.size()) < options.min_points) {
@@ -324,11 +382,25 @@ Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x,
     }
   }
 
-  const auto [lo, hi] = QuantileBox(points_g, yaw, options.percentile);
+  auto [lo, hi] = QuantileBox(points_g, yaw, options.percentile);
+  const Eigen::Matrix3d R_g_o = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  if (noise) {
+    DYNOFLOW_CHECK(noise->size() == points_x.size()) << "one PointNoise per point";
+    const Eigen::Matrix3d R_o_x = (R_x_g * R_g_o).transpose();
+    for (const int axis : {0, 2}) {
+      std::vector<double> coords(points_x.size()), sigmas(points_x.size());
+      for (size_t i = 0; i < points_x.size(); ++i) {
+        coords[i] = (R_g_o.transpose() * points_g[i])(axis);
+        const double along = (*noise)[i].sigma * (R_o_x * (*noise)[i].ray)(axis);
+        sigmas[i] = std::hypot(along, options.min_noise_m);
+      }
+      std::tie(lo(axis), hi(axis)) =
+          BlurredUniformEnds(coords, sigmas, options.outlier_share, options.max_extent_points);
+    }
+  }
   const Eigen::Vector3d extent = hi - lo;  // along the object's x, y, z
   Cuboid cuboid;
   cuboid.size = Eigen::Vector3d(extent.x(), extent.z(), extent.y());
-  const Eigen::Matrix3d R_g_o = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Vector3d centre_g = R_g_o * ((lo + hi) / 2.0);
   cuboid.T_x_o = SE3d(Eigen::Matrix3d(R_x_g * R_g_o), Eigen::Vector3d(R_x_g * centre_g));
   return cuboid;

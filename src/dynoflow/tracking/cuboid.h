@@ -50,19 +50,48 @@ struct PointCuboidOptions {
   // Without a heading the yaw is the one whose rectangle edges the points lie closest to; distances below
   // this floor (about the depth noise) count as on the edge.
   double edge_closeness_floor_m = 0.02;
+  // With per-point noise (FitCuboidToPoints' `noise`): the ground sides' ends are those of a uniform
+  // distribution blurred by each point's noise along the side (its depth sigma along its ray, at least
+  // min_noise_m) that explain the points best, with this share of outliers spread over their span.
+  double min_noise_m = 0.02;
+  double outlier_share = 0.05;
+  int max_extent_points = 150;  // points (evenly over each side's sorted coordinates) in that estimate
 
   Status Validate() const;
+};
+
+// How a point was measured: its depth noise (standard deviation, m) along its unit viewing ray.
+struct PointNoise {
+  double sigma = 0.0;
+  Eigen::Vector3d ray = Eigen::Vector3d::UnitZ();
 };
 
 // A ground-aligned cuboid around 3D points of one object (frame x, metres), with `up_x` the unit ground
 // normal pointing up in that frame. Yaw: along `heading_x` (e.g. the motion direction) when given, else the
 // longer side of the ground rectangle whose edges the points projected on the ground lie closest to (L-shape
 // fitting: seen from a corner, the points of the two seen faces form an L) (then x is chosen with a
-// non-negative component along the ground frame's x axis: a box without heading is symmetric). Fails with
+// non-negative component along the ground frame's x axis: a box without heading is symmetric). The
+// extents are the points' [percentile, 1 - percentile] quantiles; with `noise` (one per point, frame x),
+// the ground sides' ends are estimated through the noise instead (BlurredUniformEnds), so that noisy depth
+// neither pushes a face seen head-on towards the camera by its noise nor stretches a side. Fails with
 // fewer than min_points points or a heading along the normal.
 Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x, const Eigen::Vector3d& up_x,
                                    const std::optional<Eigen::Vector3d>& heading_x = std::nullopt,
-                                   const PointCuboidOptions& options = {});
+                                   const PointCuboidOptions& options = {},
+                                   const std::vector<PointNoise>* noise = nullptr);
+
+// The ends [a, b] of a uniform distribution that, blurred by Gaussian noise of standard deviation sigma[i]
+// for value x[i] and mixed with a share `outlier_share` of outliers uniform over the values' span, makes
+// the values most likely (maximum likelihood; golden-section searches of each end in turn). A face seen
+// head-on (every value at one place) gives ends about that place, where quantiles lie ~2 sigma out (the
+// likelihood hardly tells a width below the noise from none: the ends scatter about the face by up to
+// about the noise); a side seen along its length gives its ends, less the noise. A face at one end of a
+// side, with most of the values, draws both ends in to itself (the side's values read as outliers): the
+// side comes out short.
+// At most max_points values are used, evenly over the sorted order of every k-th value (at most 4
+// max_points of them).
+std::pair<double, double> BlurredUniformEnds(const std::vector<double>& x, const std::vector<double>& sigma,
+                                             double outlier_share, int max_points);
 
 // The ground in the camera frame: the plane up_c . p = -camera_height_m.
 struct GroundPlane {

@@ -1,8 +1,11 @@
 #include "dynoflow/tracking/cuboid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <tuple>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -163,6 +166,73 @@ TEST(CuboidTest, FitToTwoSeenFacesFindsTheLShape) {
     EXPECT_LT((fit->size - size).cwiseAbs().maxCoeff(), 0.1) << fit->size.transpose();
     EXPECT_LT((fit->T_x_o.translation() - T_c_o.translation()).norm(), 0.1);
   }
+}
+
+// The ends of noisy values: quantiles lie ~2.3 sigma out of a face seen head-on, the blurred-uniform ends
+// do not; a side seen along its length keeps its ends, also with a few of a face's values piled up at one
+// of them, but not when the face holds most of them.
+TEST(CuboidTest, BlurredUniformEndsSeeThroughTheNoise) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> unit;
+  std::vector<double> x, sigma;
+  const auto add = [&](int n, double from, double to, double s) {
+    std::uniform_real_distribution<double> along(from, to);
+    for (int i = 0; i < n; ++i) {
+      x.push_back((from == to ? from : along(rng)) + s * unit(rng));
+      sigma.push_back(s);
+    }
+  };
+  add(600, 22.0, 22.0, 1.5);  // a face 22 m away seen head-on through stereo noise
+  auto [a, b] = BlurredUniformEnds(x, sigma, 0.05, 300);
+  // The likelihood hardly tells a width below the noise from none: the ends scatter about the face by up
+  // to about the noise, their middle is the face.
+  EXPECT_NEAR((a + b) / 2, 22.0, 0.2);
+  EXPECT_GT(a, 22.0 - 1.5);
+  EXPECT_LT(b, 22.0 + 1.5);
+  std::vector<double> sorted = x;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_LT(sorted[6], 22.0 - 3.0);  // the 1 % quantile
+
+  x.clear(), sigma.clear();
+  add(4000, 0.0, 4.0, 0.2);  // a side seen along its length
+  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 300);
+  EXPECT_NEAR(a, 0.0, 0.1);
+  EXPECT_NEAR(b, 4.0, 0.1);
+  add(400, 0.0, 0.0, 0.2);  // and a face at its near end with a tenth of the values: the side still counts
+  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 300);
+  EXPECT_NEAR(a, 0.0, 0.3);
+  EXPECT_NEAR(b, 4.0, 0.15);
+  add(8000, 0.0, 0.0, 0.2);  // a face with most of the values draws both ends in
+  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 300);
+  EXPECT_NEAR((a + b) / 2, 0.0, 0.2);
+  EXPECT_LT(b, 1.0);
+}
+
+// The back face of a car 25 m ahead and 6 m to the side, seen through stereo depth noise (1 m along the
+// rays): the rays cross the car's width at a slant, so the quantiles widen it and move it; through the
+// points' noise the box keeps its width and lateral place.
+TEST(CuboidTest, FitThroughPointNoiseKeepsTheWidthAcrossSlantedRays) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> unit;
+  std::uniform_real_distribution<double> across(-0.9, 0.9), up(-0.75, 0.75);
+  const Eigen::Vector3d centre(-6.0, 0.0, 25.0);  // the back face's centre; the car points along +z
+  std::vector<Eigen::Vector3d> points;
+  std::vector<PointNoise> noise;
+  for (int i = 0; i < 1500; ++i) {
+    const Eigen::Vector3d p = centre + Eigen::Vector3d(across(rng), up(rng), 0.0);
+    const Eigen::Vector3d ray = p.normalized();
+    points.push_back(p + 1.0 * unit(rng) * ray);
+    noise.push_back({1.0, ray});
+  }
+  const Eigen::Vector3d up_c(0, -1, 0), heading(0, 0, 1);
+  const auto quantiles = FitCuboidToPoints(points, up_c, heading);
+  const auto through_noise = FitCuboidToPoints(points, up_c, heading, {}, &noise);
+  ASSERT_TRUE(quantiles.ok() && through_noise.ok());
+  // Width: size y; lateral place: x.
+  EXPECT_GT(quantiles->size.y(), 1.8 + 0.3);
+  EXPECT_NEAR(through_noise->size.y(), 1.8, 0.15);
+  EXPECT_NEAR(through_noise->T_x_o.translation().x(), centre.x(), 0.1);
+  EXPECT_NEAR(through_noise->size.z(), 1.5, 0.05);  // the height keeps its quantiles
 }
 
 TEST(CuboidTest, FitToPointsNeedsEnoughPoints) {
