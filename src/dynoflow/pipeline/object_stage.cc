@@ -32,6 +32,11 @@ tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, 
   if (mode == odometry::OdometryMode::kStereo) {
     options.noise = perception::NoiseModel::Stereo(kFlowSigmaPx, kStereoDisparitySigmaPx, info.left.fx,
                                                    info.stereo->Baseline());
+    // SGBM (block 5, DepthSource) gives an object's pixels next to a nearer one that one's disparity, and
+    // its depth noise grows with the square of the distance (docs/RESULTS.md, "Object boxes through SGBM").
+    options.occluder_margin_px = 4;
+    options.background_margin_px = 2;
+    options.noise_aware_extents = true;
   } else {
     options.noise = perception::NoiseModel::Rgbd(kFlowSigmaPx, kRgbdNoisePerM);
   }

@@ -12,6 +12,7 @@
 
 #include <opencv2/flann/dist.h>
 #include <opencv2/flann/kdtree_single_index.h>
+#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
 
 #include "dynoflow/common/check.h"
@@ -72,6 +73,7 @@ struct BoxView {
   Vector3d camera_x;      // camera centre
   double depth_sigma_m;   // depth noise at the object
   bool cut_top = false, cut_bottom = false;
+  double min_seen_share = 0.0;
   std::optional<Vector3d> cut_side_x;  // unit direction in which the object leaves the image at its left or right
 };
 
@@ -101,8 +103,9 @@ void CompleteWithPrior(Cuboid& cuboid, const Vector3d& prior_lwh, const BoxView&
     const bool face_seen = std::abs(c_o(face_axis)) - cuboid.size(face_size) / 2.0 > min_offset;
     // The image cuts the sides that run towards the cut (both at 45 degrees).
     const bool cut = cut_o && std::abs((*cut_o)(axis)) >= 0.5;
-    if (face_seen && view.depth_sigma_m <= max_sigma_m && !cut) seen_whole[size_index] = true;
-    if (seen_whole[size_index] || !(extent < prior)) continue;
+    const bool credible = extent >= view.min_seen_share * prior;
+    if (face_seen && view.depth_sigma_m <= max_sigma_m && !cut && credible) seen_whole[size_index] = true;
+    if ((seen_whole[size_index] && credible) || !(extent < prior)) continue;
     double direction = 0.0;
     if (cut) {
       direction = (*cut_o)(axis) > 0 ? 1.0 : -1.0;
@@ -135,6 +138,9 @@ Status ObjectEstimatorOptions::Validate() const {
     return Status::Error("need 0 < min_depth_band_m <= max_depth_band_m");
   }
   if (!(max_depth_step_rel > 0)) return Status::Error("max_depth_step_rel must be > 0");
+  if (occluder_margin_px < 0 || background_margin_px < 0) {
+    return Status::Error("occluder_margin_px and background_margin_px must be >= 0");
+  }
   if (!(seen_side_min_view_angle_deg >= 0 && seen_side_min_view_angle_deg < 90)) {
     return Status::Error("seen_side_min_view_angle_deg must be in [0, 90)");
   }
@@ -168,6 +174,9 @@ Status ObjectEstimatorOptions::Validate() const {
   if (up_w && !(std::abs(up_w->norm() - 1.0) < 1e-6)) return Status::Error("up_w must be a unit vector");
   if (const Status s = cuboid.Validate(); !s.ok()) return Status::Error("cuboid: " + s.message());
   if (!(box_noise_pull >= 0)) return Status::Error("box_noise_pull must be >= 0");
+  if (!(min_seen_vehicle_side_share >= 0 && min_seen_vehicle_side_share <= 1)) {
+    return Status::Error("min_seen_vehicle_side_share must be in [0, 1]");
+  }
   if (!(min_heading_displacement_m > 0)) return Status::Error("min_heading_displacement_m must be > 0");
   if (confirm_frames < 1) return Status::Error("confirm_frames must be >= 1");
   if (!(max_centre_shift_m >= 0)) return Status::Error("max_centre_shift_m must be >= 0");
@@ -254,6 +263,7 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     for (const Sample& s : samples) z.push_back(s.z);
     median_depth[static_cast<int32_t>(id.value())] = Median(std::move(z));
   }
+  DropEdgeSamples(mask, median_depth, raw);
   for (const auto& [pair, sides] : touches) {
     const auto self = median_depth.find(pair.first), other = median_depth.find(pair.second);
     if (self == median_depth.end() || other == median_depth.end() || !(other->second < self->second)) continue;
@@ -285,6 +295,41 @@ std::map<ObjectId, ObjectEstimator::ObjectSamples> ObjectEstimator::SampleObject
     if (static_cast<int>(o.samples.size()) >= options_.min_points) out.emplace(id, std::move(o));
   }
   return out;
+}
+
+void ObjectEstimator::DropEdgeSamples(const cv::Mat& mask, const std::map<int32_t, double>& median_depth,
+                                      std::map<ObjectId, std::vector<Sample>>& samples) const {
+  const int r_near = options_.occluder_margin_px, r_bg = options_.background_margin_px;
+  if ((r_near <= 0 && r_bg <= 0) || samples.empty()) return;
+  // Per pixel, the nearest instance (by median depth) within r_near, and whether the background lies
+  // within r_bg: min filters (erosions) over squares.
+  cv::Mat depth_rank(mask.size(), CV_32F), on_object(mask.size(), CV_8U);
+  for (int r = 0; r < mask.rows; ++r) {
+    const int32_t* m = mask.ptr<int32_t>(r);
+    float* d = depth_rank.ptr<float>(r);
+    uint8_t* o = on_object.ptr<uint8_t>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      const auto it = m[c] > 0 ? median_depth.find(m[c]) : median_depth.end();
+      d[c] = it != median_depth.end() ? static_cast<float>(it->second) : std::numeric_limits<float>::max();
+      o[c] = m[c] > 0 ? 1 : 0;
+    }
+  }
+  cv::Mat nearest, object_around;
+  if (r_near > 0) cv::erode(depth_rank, nearest, cv::Mat::ones(2 * r_near + 1, 2 * r_near + 1, CV_8U));
+  if (r_bg > 0) cv::erode(on_object, object_around, cv::Mat::ones(2 * r_bg + 1, 2 * r_bg + 1, CV_8U));
+  for (auto& [id, list] : samples) {
+    const float own = static_cast<float>(median_depth.at(static_cast<int32_t>(id.value())));
+    std::vector<Sample> kept;
+    kept.reserve(list.size());
+    for (const Sample& s : list) {
+      const int c = static_cast<int>(s.uv.x()), r = static_cast<int>(s.uv.y());
+      if (r_near > 0 && nearest.at<float>(r, c) < own) continue;
+      if (r_bg > 0 && object_around.at<uint8_t>(r, c) == 0) continue;
+      kept.push_back(s);
+    }
+    // A small object keeps its edges: without them it would not be measured at all.
+    if (static_cast<int>(kept.size()) >= options_.min_points) list = std::move(kept);
+  }
 }
 
 std::map<ObjectId, std::vector<PointCorrespondence>> ObjectEstimator::Correspondences(
@@ -448,16 +493,27 @@ SE3d ObjectEstimator::PlanarMotion(const SE3d& H_w, const Vector3d& up_w, const 
   return SE3d(R, sum / weight);
 }
 
-std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& points_x, const Vector3d& up_x,
+std::optional<Cuboid> ObjectEstimator::FitBox(const BoxPointSet& set, const Vector3d& up_x,
                                               const std::optional<Vector3d>& heading, io::ObjectClass cls,
                                               const SE3d& T_x_c, ImageCut cut,
                                               std::array<bool, 3>& seen_whole) const {
-  auto fit = FitCuboidToPoints(points_x, up_x, heading, options_.cuboid);
+  const std::vector<Vector3d>& points_x = set.pulled;
+  std::optional<Vector3d> along = heading;
+  if (!along && options_.noisy_vehicles_along_view && io::IsVehicle(cls) && !points_x.empty()) {
+    // Too noisy for the L-shape: vehicles on a road mostly point the way the camera looks.
+    Vector3d mean = Vector3d::Zero();
+    for (const Vector3d& p : points_x) mean += p;
+    mean /= static_cast<double>(points_x.size());
+    if (options_.noise.DepthSigma((mean - T_x_c.translation()).norm()) > PullFloor(cls)) {
+      along = Vector3d(T_x_c.so3() * Vector3d::UnitZ());
+    }
+  }
+  auto fit = FitCuboidToPoints(points_x, up_x, along, options_.cuboid);
   if (!fit.ok()) return std::nullopt;
   Cuboid box = *fit;
   const auto prior = options_.complete_with_size_prior ? ClassSizePrior(cls) : std::nullopt;
   if (!prior) return box;
-  if (!heading) {
+  if (!along) {
     // Without a heading the rectangle's longer side is taken as the length; a car seen from behind shows
     // only its width, so the side whose measured extent is closer (in ratio) to the prior width is the width.
     const double l = box.size.x();
@@ -465,7 +521,13 @@ std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& point
       const auto turned = FitCuboidToPoints(points_x, up_x, Vector3d(box.T_x_o.so3() * Vector3d::UnitZ()),
                                             options_.cuboid);
       if (turned.ok()) box = *turned;
-        }
+    }
+  }
+  if (options_.noise_aware_extents && !set.raw.empty()) {
+    // The orientation found, the extents come from the points as measured, through their noise.
+    const auto refit = FitCuboidToPoints(set.raw, up_x, Vector3d(box.T_x_o.so3() * Vector3d::UnitX()),
+                                         options_.cuboid, &set.noise);
+    if (refit.ok()) box = *refit;
   }
   BoxView view;
   view.camera_x = T_x_c.translation();
@@ -473,6 +535,7 @@ std::optional<Cuboid> ObjectEstimator::FitBox(const std::vector<Vector3d>& point
   view.cut_top = cut.top;
   view.cut_bottom = cut.bottom;
   if (cut.left != cut.right) view.cut_side_x = T_x_c.so3() * Vector3d(cut.right ? 1.0 : -1.0, 0.0, 0.0);
+  if (io::IsVehicle(cls)) view.min_seen_share = options_.min_seen_vehicle_side_share;
   CompleteWithPrior(box, prior->size, view, options_.seen_side_min_view_angle_deg * std::numbers::pi / 180.0,
                     PullFloor(cls), seen_whole);
   return box;
@@ -561,15 +624,18 @@ std::vector<Vector3d> ObjectEstimator::ModelPoints(const Track& track) {
   return points;
 }
 
-std::vector<Vector3d> ObjectEstimator::BoxPoints(const Track& track) const {
-  std::vector<Vector3d> points, rays;
+ObjectEstimator::BoxPointSet ObjectEstimator::BoxPoints(const Track& track) const {
+  BoxPointSet set;
+  std::vector<Vector3d> rays;
   std::vector<double> sigmas;
   for (const auto& [key, v] : track.model) {
-    points.push_back(v.Mean());
+    set.raw.push_back(v.Mean());
     rays.push_back(v.ray);
     sigmas.push_back(v.sigma);
+    set.noise.push_back({v.sigma, v.ray});
   }
-  return PullTowardsMedian(points, rays, sigmas, options_.box_noise_pull, PullFloor(track.cls));
+  set.pulled = PullTowardsMedian(set.raw, rays, sigmas, options_.box_noise_pull, PullFloor(track.cls));
+  return set;
 }
 
 double ObjectEstimator::PullFloor(io::ObjectClass cls) const {
@@ -612,7 +678,7 @@ void ObjectEstimator::AddToModel(Track& track, const std::vector<Vector3d>& p_c,
 }
 
 void ObjectEstimator::UpdateBox(Track& track, const SE3d& T_w_c, ImageCut cut) const {
-  const std::vector<Vector3d> points_b = BoxPoints(track);
+  const BoxPointSet points_b = BoxPoints(track);
 
   std::optional<Vector3d> motion_heading;
   const Vector3d d = track.displacement_b - track.up_b * track.up_b.dot(track.displacement_b);
@@ -668,14 +734,17 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
   }
   // The body frame is the first box: ground-aligned, origin at its centre.
   std::array<bool, 3> seen_whole{};  // not kept: the box may still turn
-  if (const auto box = FitBox(PullTowardsMedian(p_w, rays_w, sigmas, options_.box_noise_pull, PullFloor(cls)),
-                              up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
+  BoxPointSet set;
+  set.pulled = PullTowardsMedian(p_w, rays_w, sigmas, options_.box_noise_pull, PullFloor(cls));
+  for (size_t i = 0; i < p_w.size(); ++i) set.noise.push_back({sigmas[i], rays_w[i]});
+  set.raw = std::move(p_w);
+  if (const auto box = FitBox(set, up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
     track.T_w_b = box->T_x_o;
     track.size = box->size;
   } else {
     Vector3d centroid = Vector3d::Zero();
-    for (const Vector3d& p : p_w) centroid += p;
-    track.T_w_b = SE3d(geometry::SO3d(GroundRotation(up_w)), centroid / static_cast<double>(p_w.size()));
+    for (const Vector3d& p : set.raw) centroid += p;
+    track.T_w_b = SE3d(geometry::SO3d(GroundRotation(up_w)), centroid / static_cast<double>(set.raw.size()));
   }
   track.up_b = track.T_w_b.so3().inverse() * up_w;
   AddToModel(track, p_c, T_w_c);

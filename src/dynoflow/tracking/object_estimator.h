@@ -7,7 +7,8 @@
 // Method, per frame and object id k (ids are those of the instance mask):
 //   1. points: the object's pixels on a grid (coarser for large objects, at most max_points_per_object),
 //      unprojected with the depth; pixels whose depth lies outside a band around the object's median depth
-//      are dropped (mask bleeding onto background or occluders);
+//      are dropped (mask bleeding onto background or occluders), and with stereo depth those within a few
+//      pixels of a nearer instance or the background (the matcher gives them the nearer surface's depth);
 //   2. motion: 3D-3D correspondences previous -> current frame from dense flow and / or pixel tracks with
 //      depth at both ends, RANSAC on geometry::AlignSE3 (minimal samples of 3, fixed seed) with the
 //      scene-flow chi-square test, then perception::RefineRigidMotion on the inliers. The motion of the
@@ -15,12 +16,14 @@
 //      H_w = T_w_c(k) * T_cur_prev * T_w_c(k-1)^-1 and is chained onto a body frame b fixed to the object;
 //   3. re-finding: an object without correspondences (lost for a few frames, or no flow) is aligned to its
 //      accumulated points by trimmed point-to-point ICP from the motion filter's prediction;
-//   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means; those
-//      seen only through noisy depth pulled along their rays, box_noise_pull), with the ground normal (an
-//      option, else the camera's up axis at the object's first frame) and, once the object has clearly
-//      moved far enough, the heading along its motion; sides that were never seen whole are completed with
-//      the class size prior (ClassSizePrior) away from the camera, or beyond the image border or nearer
-//      instance that cuts them. The box orientation is fixed when the
+//   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means), with
+//      the ground normal (an option, else the camera's up axis at the object's first frame). The yaw: once
+//      the object has clearly moved far enough, along its motion; else the L-shape of the points (those
+//      seen only through noisy depth pulled along their rays, box_noise_pull), or for a vehicle too noisy
+//      for that, the camera's optical axis. The ground sides' ends: through each point's depth noise
+//      (noise_aware_extents). Sides that were never seen whole (or, for vehicles, came out much shorter
+//      than the prior) are completed with the class size prior (ClassSizePrior) away from the camera, or
+//      beyond the image border or nearer instance that cuts them. The box orientation is fixed when the
 //      object is confirmed; afterwards the box centre moves towards its refit gradually (max_centre_shift_m,
 //      centre_shift_fraction) so that box refinements do not look like motion;
 //   5. ObjectMotionFilter on the body pose, fed with each measurement's depth noise, gives the velocities
@@ -86,6 +89,13 @@ struct ObjectEstimatorOptions {
   double max_depth_band_m = 3.0;
   // Depth at sub-pixel positions (perception::InterpolateDepth): no interpolation across larger steps.
   double max_depth_step_rel = 0.05;
+  // Edge margins (px): samples this close to a nearer instance, or to the background, are dropped unless
+  // that leaves fewer than min_points. A stereo matcher gives the pixels of an object next to a nearer one
+  // that one's disparity (SGBM, block 5, synthetic driving: within 1-3 px of the nearer car 0.8-0.9 of
+  // them are 1-3 m too near, within 3-5 px 0.6-0.8); on such points the box reaches towards the camera
+  // and the motion follows the occluder. 0 = off (exact or RGB-D depth).
+  int occluder_margin_px = 0;
+  int background_margin_px = 0;
 
   // Motion. Set `noise` to the depth sensor (NoiseModel::Stereo for stereo depth); it needs a depth model.
   perception::NoiseModel noise = perception::NoiseModel::Rgbd(0.5, 1.425e-3);
@@ -123,6 +133,23 @@ struct ObjectEstimatorOptions {
   // towards the points' median by box_noise_pull sigmas: a noisy view then gives where the surface is, not
   // its shape, and the class prior completes it. 0 = the points as they are.
   double box_noise_pull = 3.0;
+  // The box's ground sides from the accumulated points as measured, through each one's noise along the
+  // side (FitCuboidToPoints with PointNoise), rather than from the pulled points' quantiles; the pulled
+  // points still give the yaw. The quantiles of noisy points lie ~2 sigma outside a face seen head-on
+  // (SGBM at 15 m: 0.5 m), and many noisy voxels outweigh few sharp ones; across the views of synthetic
+  // driving sequences the stereo boxes come out better this way (docs/RESULTS.md), though in a single view
+  // of one face seen head-on its ends scatter about it by up to about the noise. Off for sharp depth:
+  // where one face holds most of the points, the estimate draws the side across it in to that face
+  // (BlurredUniformEnds), and the class prior completes it, while the quantiles of exact points measure it.
+  bool noise_aware_extents = false;
+  // A vehicle whose points are too noisy to show its faces (depth sigma above PullFloor) is boxed along
+  // the camera's optical axis until its motion or a sharper view gives its yaw: on a road vehicles mostly
+  // point the way the camera looks, while the L-shape of a noisy blob is any yaw (synthetic driving:
+  // parked cars at 45 m confirmed 30-65 degrees off).
+  bool noisy_vehicles_along_view = true;
+  // A vehicle's ground side shorter than this share of the class prior is taken as cut (by an occluder
+  // the edge margins took away, or a view that misses its end), not as seen whole, and grown to the prior.
+  double min_seen_vehicle_side_share = 0.75;
   double min_heading_displacement_m = 0.5;  // accumulated motion (m) before the heading follows it
   int confirm_frames = 3;              // frames measured before the box orientation is fixed
   // Once confirmed, the box centre moves towards its refit by at most the larger of max_centre_shift_m and
@@ -285,6 +312,10 @@ class ObjectEstimator {
                    Track* existing, uint64_t stream) const;
 
   std::map<ObjectId, ObjectSamples> SampleObjects(const cv::Mat& mask, const cv::Mat& depth) const;
+  // Drops the samples within occluder_margin_px of a nearer instance or background_margin_px of the
+  // background (`median_depth` per instance label), unless fewer than min_points would be left.
+  void DropEdgeSamples(const cv::Mat& mask, const std::map<int32_t, double>& median_depth,
+                       std::map<ObjectId, std::vector<Sample>>& samples) const;
   // 3D-3D correspondences previous -> current frame per object id (both ends on the id and in its band).
   std::map<ObjectId, std::vector<perception::PointCorrespondence>> Correspondences(
       const ObjectFrameInput& frame, const std::map<ObjectId, ObjectSamples>& cur) const;
@@ -307,12 +338,18 @@ class ObjectEstimator {
                               const std::vector<perception::PointCorrespondence>& points,
                               const std::vector<int>& inliers, const geometry::SE3d& T_w_c_prev,
                               const geometry::SE3d& T_w_c) const;
-  // A ground-aligned box around points_x (frame x): along `heading` when given, else the minimum-area
-  // edge-closeness rectangle's axes, with its longer side taken as the width when that fits the class prior better;
-  // completed with the class prior away from the camera centre camera_x.
-  // Sides cut by the image grow beyond the cut. T_x_c: the camera in frame x. Sides marked in `seen_whole`
+  // Points for a box: as measured (raw, with their noise) and pulled (BoxPoints).
+  struct BoxPointSet {
+    std::vector<Eigen::Vector3d> raw, pulled;
+    std::vector<PointNoise> noise;
+  };
+  // A ground-aligned box around the pulled points (frame x): along `heading` when given, else (a vehicle
+  // too noisy for faces: noisy_vehicles_along_view) along the optical axis, else the edge-closeness
+  // rectangle's axes, with its longer side taken as the width when that fits the class prior better; its
+  // ground sides through the raw points' noise with noise_aware_extents; completed with the class prior
+  // away from the camera centre camera_x. Sides cut by the image grow beyond the cut. T_x_c: the camera in frame x. Sides marked in `seen_whole`
   // (length, width, height) keep their measured extent; those seen whole in this view are marked.
-  std::optional<Cuboid> FitBox(const std::vector<Eigen::Vector3d>& points_x, const Eigen::Vector3d& up_x,
+  std::optional<Cuboid> FitBox(const BoxPointSet& set, const Eigen::Vector3d& up_x,
                                const std::optional<Eigen::Vector3d>& heading, io::ObjectClass cls,
                                const geometry::SE3d& T_x_c, ImageCut cut, std::array<bool, 3>& seen_whole) const;
   // T_b_c aligning camera points to the track's model from T_b_c_init; nullopt when it does not fit.
@@ -320,9 +357,10 @@ class ObjectEstimator {
                                              const geometry::SE3d& T_b_c_init, int* num_inliers,
                                              double* rmse_m) const;
   static std::vector<Eigen::Vector3d> ModelPoints(const Track& track);  // voxel means, body frame
-  // The model points for the box: those whose sharpest view is noisier than PullFloor moved along their ray
-  // towards the model's median by box_noise_pull sigmas (ObjectEstimatorOptions::box_noise_pull).
-  std::vector<Eigen::Vector3d> BoxPoints(const Track& track) const;
+  // The model points for the box, as measured (with their sharpest view's noise) and pulled: those whose
+  // sharpest view is noisier than PullFloor moved along their ray towards the model's median by
+  // box_noise_pull sigmas (ObjectEstimatorOptions::box_noise_pull).
+  BoxPointSet BoxPoints(const Track& track) const;
   // The depth noise up to which points are not pulled: that at which the class prior's shorter ground side
   // is still seen whole (seen_side_max_noise_ratio), at least a voxel.
   double PullFloor(io::ObjectClass cls) const;

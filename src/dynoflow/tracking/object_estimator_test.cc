@@ -145,6 +145,12 @@ TEST(ObjectEstimatorTest, OptionsValidate) {
   o = ObjectEstimatorOptions();
   o.box_noise_pull = -1.0;
   EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.occluder_margin_px = -1;
+  EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.min_seen_vehicle_side_share = 1.5;
+  EXPECT_FALSE(o.Validate().ok());
 }
 
 // A box moved by a known motion, seen by a moving camera: the estimated world motion is that motion, from
@@ -234,6 +240,22 @@ TEST(ObjectEstimatorTest, SidesSeenWholeAreNotGrownToTheClassPrior) {
   // Grown away from the camera: the centre lies behind the back face at 8 - 1.5 m by half the prior.
   EXPECT_NEAR(face_on.T_w_o.translation().z(), 8.0 - 1.5 + 3.88 / 2, 0.1);
 
+  // A car seen whole from that corner, but much shorter than a car: its length is taken as cut, unless
+  // the share is off.
+  scene.size_lwh = Vector3d(2.7, 1.5, 1.4);
+  EXPECT_NEAR(first_box(corner, rgbd).size.x(), 3.88, 0.01);
+  {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.noise = rgbd;
+    o.box_noise_pull = 0.0;
+    o.min_seen_vehicle_side_share = 0.0;
+    ObjectEstimator estimator(scene.camera, o);
+    const auto e = estimator.Process(scene.Render(0, SE3d(), corner));
+    ASSERT_EQ(e.size(), 1u);
+    EXPECT_NEAR(e[0].state.size.x(), 2.7, 0.15);
+  }
+  scene.size_lwh = Vector3d(3.0, 1.5, 1.4);
+
   const SE3d far_corner = Yaw(0.6, Vector3d(3.0, 0.5, 25.0));
   const ObjectState noisy = first_box(far_corner, perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54));
   EXPECT_NEAR(noisy.size.x(), 3.88, 0.05);
@@ -250,10 +272,11 @@ TEST(ObjectEstimatorTest, NoisyDepthDoesNotPullTheBoxTowardsTheCamera) {
   const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
   std::mt19937 rng(7);
   AddDepthNoise(f, stereo, 1.0, rng);
-  const auto back_face_of = [&](double pull) {
+  const auto back_face_of = [&](double pull, bool noise_aware = false) {
     ObjectEstimatorOptions o = BoxOptions();
     o.noise = stereo;
     o.box_noise_pull = pull;
+    o.noise_aware_extents = noise_aware;
     ObjectEstimator estimator(scene.camera, o);
     const auto e = estimator.Process(f);
     EXPECT_EQ(e.size(), 1u);
@@ -262,6 +285,10 @@ TEST(ObjectEstimatorTest, NoisyDepthDoesNotPullTheBoxTowardsTheCamera) {
   EXPECT_LT(back_face_of(0.0), back_face - 1.0);
   EXPECT_LT(back_face_of(2.0), back_face - 0.4);  // the Gaussian tails reach past 2 sigma
   EXPECT_NEAR(back_face_of(3.0), back_face, 0.2);
+  // Through the noise, from this one view: the ends of a face seen head-on scatter about it by up to about
+  // its noise (BlurredUniformEnds); across a sequence's views the stereo boxes are better this way
+  // (docs/RESULTS.md), but not in one view of one face.
+  EXPECT_LT(std::abs(back_face_of(0.0, true) - back_face), 1.5);
 }
 
 // A parked car seen from a corner through noisy stereo depth from a camera that drives towards it keeps
@@ -321,6 +348,62 @@ TEST(ObjectEstimatorTest, ObjectHiddenByANearerOneGrowsBehindIt) {
   };
   EXPECT_NEAR(height_with_lower_half_at(20.0f), 0.5, 0.05);  // the other instance lies behind
   EXPECT_NEAR(height_with_lower_half_at(6.0f), 1.53, 0.05);   // in front: cut, grown to the prior
+}
+
+// A stereo matcher gives the pixels of a car next to a nearer one that one's depth. The car 14 m ahead is
+// hidden on its left by a nearer car 0.3 m in front of its back face (within its depth band), whose depth
+// bleeds 3 px into its mask: on those points its box reaches towards the camera, unless the samples that
+// close to the nearer instance are dropped.
+TEST(ObjectEstimatorTest, DepthOfANearerInstanceAtTheEdgeIsDropped) {
+  BoxScene scene;
+  const SE3d behind = Yaw(-M_PI / 2, Vector3d(0.0, 0.5, 14.0));
+  const double back_face = 14.0 - scene.size_lwh.x() / 2;
+  ObjectFrameInput f = scene.Render(0, SE3d(), behind);
+  const cv::Rect box = cv::boundingRect(f.instance_mask == kId);
+  const cv::Rect nearer(0, box.y - 5, box.x + box.width / 3, box.height + 10);
+  f.instance_mask(nearer).setTo(kId + 1);
+  f.depth(nearer).setTo(11.7f);
+  f.depth(cv::Rect(nearer.br().x, box.y, 3, box.height)).setTo(11.7f);  // the bleeding
+  const auto back_face_with_margin = [&](int margin) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.occluder_margin_px = margin;
+    ObjectEstimator estimator(scene.camera, o);
+    for (const ObjectEstimate& e : estimator.Process(f)) {
+      if (e.state.id == ObjectId(kId)) return e.state.T_w_o.translation().z() - e.state.size.x() / 2;
+    }
+    ADD_FAILURE() << "the car was not estimated";
+    return 0.0;
+  };
+  EXPECT_LT(back_face_with_margin(0), back_face - 0.25);
+  EXPECT_NEAR(back_face_with_margin(4), back_face, 0.02);
+}
+
+// A parked car 40 m ahead and 8 m to the side along the road, seen through stereo depth noise: the noise
+// stretches its points along the slanted rays, and their L-shape follows the rays; the camera's optical
+// axis is the road's way.
+TEST(ObjectEstimatorTest, NoisyVehicleIsBoxedAlongTheView) {
+  const BoxScene scene;
+  const perception::NoiseModel stereo = perception::NoiseModel::Stereo(0.5, 0.5, scene.camera.fx, 0.54);
+  const SE3d parked = Yaw(-M_PI / 2, Vector3d(8.0, 0.5, 40.0));
+  const auto worst_yaw_error_deg = [&](bool along_view) {
+    double worst = 0.0;
+    for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+      std::mt19937 rng(seed);
+      ObjectFrameInput f = scene.Render(0, SE3d(), parked);
+      AddDepthNoise(f, stereo, 1.0, rng);
+      ObjectEstimatorOptions o = BoxOptions();
+      o.noise = stereo;
+      o.noisy_vehicles_along_view = along_view;
+      ObjectEstimator estimator(scene.camera, o);
+      const auto e = estimator.Process(f);
+      if (e.size() != 1u) return 180.0;
+      const double a = std::abs((parked.so3().inverse() * e[0].state.T_w_o.so3()).Log().y()) * 180.0 / M_PI;
+      worst = std::max(worst, std::min(a, 180.0 - a));
+    }
+    return worst;
+  };
+  EXPECT_GT(worst_yaw_error_deg(false), 10.0);
+  EXPECT_LT(worst_yaw_error_deg(true), 1e-6);
 }
 
 // The 2D box of an object seen whole is its mask's outer edges; one cut by the image border or hidden in
