@@ -193,13 +193,14 @@ TEST(CuboidTest, BlurredUniformEndsSeeThroughTheNoise) {
   std::sort(sorted.begin(), sorted.end());
   EXPECT_LT(sorted[6], 22.0 - 3.0);  // the 1 % quantile
 
+  // A side seen along its length: 1000 values, so that each end has ~50 within the noise of it.
   x.clear(), sigma.clear();
-  add(4000, 0.0, 4.0, 0.2);  // a side seen along its length
-  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 300);
+  add(4000, 0.0, 4.0, 0.2);
+  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 1000);
   EXPECT_NEAR(a, 0.0, 0.1);
   EXPECT_NEAR(b, 4.0, 0.1);
   add(400, 0.0, 0.0, 0.2);  // and a face at its near end with a tenth of the values: the side still counts
-  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 300);
+  std::tie(a, b) = BlurredUniformEnds(x, sigma, 0.05, 1000);
   EXPECT_NEAR(a, 0.0, 0.3);
   EXPECT_NEAR(b, 4.0, 0.15);
   add(8000, 0.0, 0.0, 0.2);  // a face with most of the values draws both ends in
