@@ -33,7 +33,7 @@ tracking::ObjectEstimatorOptions EstimatorOptions(const io::SequenceInfo& info, 
     options.noise = perception::NoiseModel::Stereo(kFlowSigmaPx, kStereoDisparitySigmaPx, info.left.fx,
                                                    info.stereo->Baseline());
     // SGBM (block 5, DepthSource) gives an object's pixels next to a nearer one that one's disparity, and
-    // its depth noise grows with the square of the distance (docs/RESULTS.md, "Object boxes through SGBM").
+    // its depth noise grows with the square of the distance (docs/RESULTS.md, "The boxes through SGBM").
     options.occluder_margin_px = 4;
     options.background_margin_px = 2;
     options.noise_aware_extents = true;

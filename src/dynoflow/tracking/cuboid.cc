@@ -306,6 +306,7 @@ std::pair<double, double> BlurredUniformEnds(const std::vector<double>& x, const
     const size_t i = order[n == 1 ? 0 : k * (order.size() - 1) / (n - 1)];
     v[k] = x[i];
     s[k] = sigma[i];
+    DYNOFLOW_CHECK(s[k] > 0) << "BlurredUniformEnds needs positive sigmas";
   }
   const double lo = v.front(), hi = v.back(), mid = v[n / 2];
   if (!(hi > lo)) return {lo, hi};

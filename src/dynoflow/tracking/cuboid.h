@@ -80,7 +80,7 @@ Expected<Cuboid> FitCuboidToPoints(const std::vector<Eigen::Vector3d>& points_x,
                                    const PointCuboidOptions& options = {},
                                    const std::vector<PointNoise>* noise = nullptr);
 
-// The ends [a, b] of a uniform distribution that, blurred by Gaussian noise of standard deviation sigma[i]
+// The ends [a, b] of a uniform distribution that, blurred by Gaussian noise of standard deviation sigma[i] > 0
 // for value x[i] and mixed with a share `outlier_share` of outliers uniform over the values' span, makes
 // the values most likely (maximum likelihood; golden-section searches of each end in turn). A face seen
 // head-on (every value at one place) gives ends about that place, where quantiles lie ~2 sigma out (the
