@@ -48,10 +48,10 @@ int LabelAt(const cv::Mat& mask, const Vector2d& uv) {
   return mask.at<int32_t>(static_cast<int>(r), static_cast<int>(c));
 }
 
-// Each point whose sigma exceeds `floor` moved along its (unit) ray towards the points' component-wise median
-// by k sigma, and not past the median's projection on the ray.
-std::vector<Vector3d> PullTowardsMedian(const std::vector<Vector3d>& points, const std::vector<Vector3d>& rays,
-                                        const std::vector<double>& sigmas, double k, double floor) {
+// Each point whose noise sigma exceeds `floor` moved along its (unit) ray towards the points' component-wise
+// median by k sigma, and not past the median's projection on the ray.
+std::vector<Vector3d> PullTowardsMedian(const std::vector<Vector3d>& points, const std::vector<PointNoise>& noise,
+                                        double k, double floor) {
   if (points.empty() || !(k > 0)) return points;
   Vector3d median;
   for (int a = 0; a < 3; ++a) {
@@ -61,9 +61,10 @@ std::vector<Vector3d> PullTowardsMedian(const std::vector<Vector3d>& points, con
   }
   std::vector<Vector3d> pulled(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
-    const double s = (points[i] - median).dot(rays[i]);
-    const double pull = sigmas[i] > floor ? std::min(k * sigmas[i], std::abs(s)) : 0.0;
-    pulled[i] = points[i] - rays[i] * std::copysign(pull, s);
+    const auto& [sigma, ray] = noise[i];
+    const double s = (points[i] - median).dot(ray);
+    const double pull = sigma > floor ? std::min(k * sigma, std::abs(s)) : 0.0;
+    pulled[i] = points[i] - ray * std::copysign(pull, s);
   }
   return pulled;
 }
@@ -626,15 +627,11 @@ std::vector<Vector3d> ObjectEstimator::ModelPoints(const Track& track) {
 
 ObjectEstimator::BoxPointSet ObjectEstimator::BoxPoints(const Track& track) const {
   BoxPointSet set;
-  std::vector<Vector3d> rays;
-  std::vector<double> sigmas;
   for (const auto& [key, v] : track.model) {
     set.raw.push_back(v.Mean());
-    rays.push_back(v.ray);
-    sigmas.push_back(v.sigma);
     set.noise.push_back({v.sigma, v.ray});
   }
-  set.pulled = PullTowardsMedian(set.raw, rays, sigmas, options_.box_noise_pull, PullFloor(track.cls));
+  set.pulled = PullTowardsMedian(set.raw, set.noise, options_.box_noise_pull, PullFloor(track.cls));
   return set;
 }
 
@@ -724,20 +721,16 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
   track.cls = cls;
   track.filter = ObjectMotionFilter(options_.filter);
   const Vector3d up_w = options_.up_w ? *options_.up_w : Vector3d(T_w_c.so3() * Vector3d(0, -1, 0));
-  std::vector<Vector3d> p_w, rays_w;
-  std::vector<double> sigmas;
-  p_w.reserve(p_c.size());
+  BoxPointSet set;
+  set.raw.reserve(p_c.size());
+  set.noise.reserve(p_c.size());
   for (const Vector3d& p : p_c) {
-    p_w.push_back(T_w_c * p);
-    rays_w.push_back(T_w_c.so3() * p.normalized());
-    sigmas.push_back(options_.noise.DepthSigma(p.z()));
+    set.raw.push_back(T_w_c * p);
+    set.noise.push_back({options_.noise.DepthSigma(p.z()), T_w_c.so3() * p.normalized()});
   }
+  set.pulled = PullTowardsMedian(set.raw, set.noise, options_.box_noise_pull, PullFloor(cls));
   // The body frame is the first box: ground-aligned, origin at its centre.
   std::array<bool, 3> seen_whole{};  // not kept: the box may still turn
-  BoxPointSet set;
-  set.pulled = PullTowardsMedian(p_w, rays_w, sigmas, options_.box_noise_pull, PullFloor(cls));
-  for (size_t i = 0; i < p_w.size(); ++i) set.noise.push_back({sigmas[i], rays_w[i]});
-  set.raw = std::move(p_w);
   if (const auto box = FitBox(set, up_w, std::nullopt, cls, T_w_c, cut, seen_whole)) {
     track.T_w_b = box->T_x_o;
     track.size = box->size;
