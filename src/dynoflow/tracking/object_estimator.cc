@@ -305,13 +305,19 @@ void ObjectEstimator::DropEdgeSamples(const cv::Mat& mask, const std::map<int32_
   // Per pixel, the nearest instance (by median depth) within r_near, and whether the background lies
   // within r_bg: min filters (erosions) over squares.
   cv::Mat depth_rank(mask.size(), CV_32F), on_object(mask.size(), CV_8U);
+  const auto rank_of = [&](int32_t label) {
+    const auto it = label > 0 ? median_depth.find(label) : median_depth.end();
+    return it != median_depth.end() ? static_cast<float>(it->second) : std::numeric_limits<float>::max();
+  };
+  int32_t last_label = 0;  // labels come in runs along a row: one lookup per run
+  float last_rank = rank_of(0);
   for (int r = 0; r < mask.rows; ++r) {
     const int32_t* m = mask.ptr<int32_t>(r);
     float* d = depth_rank.ptr<float>(r);
     uint8_t* o = on_object.ptr<uint8_t>(r);
     for (int c = 0; c < mask.cols; ++c) {
-      const auto it = m[c] > 0 ? median_depth.find(m[c]) : median_depth.end();
-      d[c] = it != median_depth.end() ? static_cast<float>(it->second) : std::numeric_limits<float>::max();
+      if (m[c] != last_label) last_label = m[c], last_rank = rank_of(m[c]);
+      d[c] = last_rank;
       o[c] = m[c] > 0 ? 1 : 0;
     }
   }
