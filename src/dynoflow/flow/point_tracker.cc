@@ -237,6 +237,75 @@ FollowResult FollowFlow(const cv::Mat& prev, const cv::Mat& cur, const Eigen::Ve
   return r;
 }
 
+std::vector<FollowResult> FollowFromGuesses(const cv::Mat& prev, const cv::Mat& cur,
+                                            const std::vector<Eigen::Vector2f>& points,
+                                            const std::vector<Eigen::Vector2f>& guesses,
+                                            const PointTrackerOptions& options) {
+  DYNOFLOW_CHECK(points.size() == guesses.size()) << "one guess per point";
+  DYNOFLOW_CHECK(prev.size() == cur.size() && prev.type() == CV_8UC1 && cur.type() == CV_8UC1)
+      << "KLT needs two grey images of one size";
+  std::vector<FollowResult> results(points.size());
+  if (points.empty()) return results;
+  // The window at the coarsest level reaches (window / 2) 2^(levels - 1) pixels beyond a point.
+  const int max_level = options.klt_levels - 1;
+  const int margin = (options.klt_window / 2 + 2) << max_level;
+  float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = std::numeric_limits<float>::lowest(), y1 = x1;
+  for (const std::vector<Eigen::Vector2f>* list : {&points, &guesses}) {
+    for (const Eigen::Vector2f& p : *list) {
+      x0 = std::min(x0, p.x());
+      y0 = std::min(y0, p.y());
+      x1 = std::max(x1, p.x());
+      y1 = std::max(y1, p.y());
+    }
+  }
+  const cv::Rect image(cv::Point(0, 0), cur.size());
+  const cv::Rect roi = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - margin, static_cast<int>(std::floor(y0)) - margin),
+                                cv::Point(static_cast<int>(std::ceil(x1)) + margin + 1,
+                                          static_cast<int>(std::ceil(y1)) + margin + 1)) &
+                       image;
+  if (roi.empty()) return results;
+  const cv::Size window(options.klt_window, options.klt_window);
+  std::vector<cv::Mat> prev_pyramid, cur_pyramid;
+  cv::buildOpticalFlowPyramid(prev(roi), prev_pyramid, window, max_level);
+  cv::buildOpticalFlowPyramid(cur(roi), cur_pyramid, window, max_level);
+  const Eigen::Vector2f offset(static_cast<float>(roi.x), static_cast<float>(roi.y));
+  std::vector<cv::Point2f> from, to;
+  for (size_t i = 0; i < points.size(); ++i) {
+    from.push_back(ToCv(points[i] - offset));
+    to.push_back(ToCv(guesses[i] - offset));
+  }
+  const cv::TermCriteria criteria = KltCriteria(options);
+  std::vector<uchar> status, back_status;
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(prev_pyramid, cur_pyramid, from, to, status, error, window, max_level, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  const float b = static_cast<float>(options.border);
+  auto inside = [&](const Eigen::Vector2f& uv) {
+    return uv.x() >= b && uv.y() >= b && uv.x() <= cur.cols - 1 - b && uv.y() <= cur.rows - 1 - b;
+  };
+  // Only the points that survived the forward pass are tracked back.
+  std::vector<size_t> alive;
+  std::vector<cv::Point2f> alive_to, back;
+  for (size_t i = 0; i < points.size(); ++i) {
+    results[i].uv = ToEigen(to[i]) + offset;
+    if (!status[i] || !inside(results[i].uv)) continue;  // kLost
+    results[i].outcome = FollowOutcome::kRejectedFb;
+    alive.push_back(i);
+    alive_to.push_back(to[i]);
+    back.push_back(from[i]);
+  }
+  if (alive.empty()) return results;
+  cv::calcOpticalFlowPyrLK(cur_pyramid, prev_pyramid, alive_to, back, back_status, error, window, max_level,
+                           criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t k = 0; k < alive.size(); ++k) {
+    const size_t i = alive[k];
+    if (back_status[k] && (ToEigen(back[k]) + offset - points[i]).norm() <= options.fb_threshold_px) {
+      results[i].outcome = FollowOutcome::kTracked;
+    }
+  }
+  return results;
+}
+
 void PointTracker::TrackFlow(const cv::Mat& left, const cv::Mat& flow_fw, const cv::Mat& flow_bw,
                              std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const {
   for (size_t i = 0; i < current_.size(); ++i) {

@@ -92,6 +92,17 @@ struct FollowResult {
 FollowResult FollowFlow(const cv::Mat& prev, const cv::Mat& cur, const Eigen::Vector2f& p, const cv::Mat& flow_fw,
                         const cv::Mat& flow_bw, const PointTrackerOptions& options);
 
+// Points of the previous image followed into the current one by pyramidal KLT (options.klt_window,
+// klt_levels, klt_iterations) started at a guess of where each one is now, then back by KLT started at the
+// point itself: a round trip that misses by more than options.fb_threshold_px is kRejectedFb, a point that
+// KLT loses or that ends within options.border of the edge kLost. For points whose dense flow is wrong,
+// guessed from another cue: the coarse levels of DIS give a small object that moves fast the flow of the
+// background around it. Only the part of the images around the points and guesses is used.
+std::vector<FollowResult> FollowFromGuesses(const cv::Mat& prev, const cv::Mat& cur,
+                                            const std::vector<Eigen::Vector2f>& points,
+                                            const std::vector<Eigen::Vector2f>& guesses,
+                                            const PointTrackerOptions& options);
+
 class PointTracker {
  public:
   // `rig` is required when options.stereo (its left camera must have the size of `left`); `left` gives the

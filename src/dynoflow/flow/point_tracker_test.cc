@@ -263,6 +263,34 @@ TEST(FollowFlowTest, RefinesRejectsInconsistentAndLosesAtTheBorder) {
   EXPECT_EQ(lost.outcome, FollowOutcome::kLost);
 }
 
+// A shift of 27 px, guessed to within 4 px: KLT from the guesses tracks the points (two far apart, so that
+// the part of the images used is not just around one of them), drops the one whose patch a flat box covers
+// now, and loses the one whose guess is at the border.
+TEST(FollowFromGuessesTest, TracksFromTheGuessesRejectsOccludedAndLosesAtTheBorder) {
+  const cv::Size size(320, 240);
+  const cv::Mat texture = test::RandomTexture(size.width, size.height, 8);
+  const Eigen::Vector2f t(27.3125f, 1.5625f);
+  cv::Mat moved = test::Shift(texture, t);
+  const cv::Rect box(200, 150, 60, 50);
+  moved(box).setTo(128);
+  const cv::Mat prev = test::ToGrey8(texture), cur = test::ToGrey8(moved);
+  PointTrackerOptions options;
+  const std::vector<Eigen::Vector2f> points = {{40.0f, 40.0f}, {150.0f, 110.0f}, {202.0f, 172.0f}, {120.0f, 60.0f}};
+  const Eigen::Vector2f guess_error(3.0f, -2.0f);
+  std::vector<Eigen::Vector2f> guesses;
+  for (const Eigen::Vector2f& p : points) guesses.push_back(p + t + guess_error);
+  guesses[3] = Eigen::Vector2f(static_cast<float>(size.width - options.border) + 1.0f, 60.0f);
+  const std::vector<FollowResult> r = FollowFromGuesses(prev, cur, points, guesses, options);
+  ASSERT_EQ(r.size(), points.size());
+  for (int i : {0, 1}) {
+    EXPECT_EQ(r[i].outcome, FollowOutcome::kTracked) << i;
+    EXPECT_LT((r[i].uv - (points[i] + t)).norm(), 0.1f) << i;
+  }
+  EXPECT_NE(r[2].outcome, FollowOutcome::kTracked);
+  EXPECT_EQ(r[3].outcome, FollowOutcome::kLost);
+  EXPECT_TRUE(FollowFromGuesses(prev, cur, {}, {}, options).empty());
+}
+
 TEST(PointTrackerTest, ForwardBackwardCheckRejectsCorruptedFlow) {
   const cv::Size size(320, 240);
   const cv::Mat texture = test::RandomTexture(size.width, size.height, 5);

@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include "dynoflow/flow/dense_flow.h"
+#include "dynoflow/perception/instance_boxes.h"
 #include "dynoflow/perception/motion_segmentation.h"
 
 #include "dynoflow/tracking/cuboid.h"
@@ -131,6 +132,7 @@ std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat
                                                                    const cv::Rect& bounds, const cv::Mat& flow_fw,
                                                                    const cv::Mat& flow_bw) {
   const cv::Mat interior = InteriorIds(mask, bounds);
+  const std::map<int, cv::Rect> boxes = perception::InstanceBoxes(mask, bounds);
   std::vector<tracking::PixelTrack> tracks;
   std::vector<InstancePoint> kept;
   if (!flow_fw.empty() && !prev_grey_.empty() && !prev_interior_.empty()) {
@@ -147,18 +149,38 @@ std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat
     tbb::parallel_for(size_t{0}, points_.size(), [&](size_t i) {
       followed[i] = flow::FollowFlow(prev_grey_, grey, points_[i].uv, flow_fw, flow_bw, follow);
     });
+    const auto on_instance = [&](const InstancePoint& p, const flow::FollowResult& r) {
+      if (r.outcome != flow::FollowOutcome::kTracked) return false;
+      const int x = static_cast<int>(std::lround(r.uv.x())), y = static_cast<int>(std::lround(r.uv.y()));
+      return x >= 0 && y >= 0 && x < mask.cols && y < mask.rows && mask.at<int>(y, x) == p.object;
+    };
+    // The points the flow did not carry onto their instance are followed again by KLT from where the
+    // instance's box moved: DIS gives a small object that moves fast the background's flow (synthetic
+    // driving, a car 25 m away crossing at 0.8 m a frame: 17-26 px wrong of 25-30).
+    std::vector<size_t> again;
+    std::vector<Eigen::Vector2f> from, guesses;
+    for (size_t i = 0; i < points_.size(); ++i) {
+      if (on_instance(points_[i], followed[i])) continue;
+      const auto before = prev_boxes_.find(points_[i].object);
+      const auto now = boxes.find(points_[i].object);
+      if (before == prev_boxes_.end() || now == boxes.end()) continue;
+      again.push_back(i);
+      from.push_back(points_[i].uv);
+      guesses.push_back(perception::BoxMotionGuess(points_[i].uv, before->second, now->second, mask.size()));
+    }
+    const std::vector<flow::FollowResult> refollowed = flow::FollowFromGuesses(prev_grey_, grey, from, guesses, follow);
+    for (size_t k = 0; k < again.size(); ++k) followed[again[k]] = refollowed[k];
     for (size_t i = 0; i < points_.size(); ++i) {
       const InstancePoint& p = points_[i];
       const flow::FollowResult& r = followed[i];
-      if (r.outcome != flow::FollowOutcome::kTracked) continue;
-      const int x = static_cast<int>(std::lround(r.uv.x())), y = static_cast<int>(std::lround(r.uv.y()));
-      if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows || mask.at<int>(y, x) != p.object) continue;
+      if (!on_instance(p, r)) continue;
       tracks.push_back({TrackId(p.id), p.uv.cast<double>(), r.uv.cast<double>()});
       kept.push_back({p.id, p.object, r.uv});
     }
   }
   points_ = std::move(kept);
   prev_interior_ = interior;
+  prev_boxes_ = boxes;
   return tracks;
 }
 
@@ -257,6 +279,7 @@ ObjectStage::Output ObjectStage::Process(const io::FrameInput& frame, Input inpu
     points_.clear();
     prev_grey_.release();
     prev_interior_.release();
+    prev_boxes_.clear();
     return out;
   }
   if (monocular_) {

@@ -135,6 +135,7 @@ class ObjectStage {
   ObjectBackendOptions backend_options_;
   cv::Mat prev_grey_;
   cv::Mat prev_interior_;  // InteriorIds of the previous frame's instance mask
+  std::map<int, cv::Rect> prev_boxes_;  // the previous frame's instance boxes
   std::vector<InstancePoint> points_;  // in the previous frame until TrackInstancePoints, then in this one
   int64_t next_point_id_ = 0;
   std::optional<ObjectBackend> backend_;
