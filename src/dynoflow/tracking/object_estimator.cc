@@ -451,6 +451,13 @@ std::optional<SE3d> ObjectEstimator::EstimateMotion(const std::vector<PointCorre
   return T_best;
 }
 
+bool ObjectEstimator::MovesRigidly(const std::vector<PointCorrespondence>& points, uint64_t stream) const {
+  std::vector<int> inliers;
+  std::vector<double> chi2;
+  double rmse = 0.0;
+  return EstimateMotion(points, stream, &inliers, &chi2, &rmse).has_value();
+}
+
 double ObjectEstimator::MotionLikelihoodRatio(const std::vector<PointCorrespondence>& points,
                                               const std::vector<int>& inliers, const std::vector<double>& inlier_chi2,
                                               const SE3d& T_static) const {
@@ -860,9 +867,16 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
         track.filter.Update(track.T_w_b, frame.t_ns, Matrix6d(sigma.cwiseProduct(sigma).asDiagonal()));
       }
       UpdateBox(track, frame.T_w_c, samples.cut);
-    } else {
+    } else if (track.lost_frames == 0 || !MovesRigidly(corr, stream)) {
       // Seen, but neither tracked nor aligned to its model: predicted like a lost object.
       return result;
+    } else {
+      // Lost and out of its model's reach, yet moving rigidly from the previous frame: the object is started
+      // again from this frame, as it would be once dropped. A new object that moves fast has no velocity
+      // to be predicted by, and a distant one too few points for ICP to hold it to its model.
+      existing = nullptr;
+      num_inliers = 0;
+      rmse = 0.0;
     }
   }
   Track* track = existing;
@@ -923,6 +937,12 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
       }
     }
   }
+  // Lost tracks followed from the previous frame draw after the others.
+  for (Work& w : work) {
+    if (w.track && w.track->lost_frames > 0 && static_cast<int>(w.correspondences->size()) >= options_.min_inliers) {
+      w.stream = rng_state_++;
+    }
+  }
   tbb::parallel_for(size_t{0}, work.size(), [&](size_t i) {
     Work& w = work[i];
     w.result = Measure(w.id, *w.samples, *w.correspondences, frame, w.track, w.stream);
@@ -932,7 +952,7 @@ std::vector<ObjectEstimate> ObjectEstimator::Process(const ObjectFrameInput& fra
   std::set<ObjectId> measured;
   for (Work& w : work) {
     if (!w.result.estimate) continue;
-    if (w.result.created) tracks_.emplace(w.id, std::move(*w.result.created));
+    if (w.result.created) tracks_.insert_or_assign(w.id, std::move(*w.result.created));
     measured.insert(w.id);
     out.push_back(std::move(*w.result.estimate));
   }

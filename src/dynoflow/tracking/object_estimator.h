@@ -15,7 +15,9 @@
 //      points in the camera, p_c(k) = T_cur_prev * p_c(k-1), becomes the world motion
 //      H_w = T_w_c(k) * T_cur_prev * T_w_c(k-1)^-1 and is chained onto a body frame b fixed to the object;
 //   3. re-finding: an object without correspondences (lost for a few frames, or no flow) is aligned to its
-//      accumulated points by trimmed point-to-point ICP from the motion filter's prediction;
+//      accumulated points by trimmed point-to-point ICP from the motion filter's prediction. A lost object
+//      that ICP cannot refind but whose correspondences with the previous frame fit one rigid motion is
+//      started again from this frame (a new object moving fast has no velocity to be predicted by);
 //   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means), with
 //      the ground normal (an option, else the camera's up axis at the object's first frame). The yaw: once
 //      the object has clearly moved far enough, along its motion; else the L-shape of the points (those
@@ -305,8 +307,9 @@ class ObjectEstimator {
     std::optional<Track> created;
   };
   // Measures instance `id` (its samples and correspondences with the previous frame) against its track
-  // `existing`, which it updates, or starts a track when `existing` is nullptr. `stream`: EstimateMotion's.
-  // Touches no other track: instances are measured in parallel.
+  // `existing`, which it updates, or starts a track when `existing` is nullptr (or, lost, cannot be
+  // refound but moves rigidly: `created` then replaces it). `stream`: EstimateMotion's. Touches no other
+  // track: instances are measured in parallel.
   Measured Measure(ObjectId id, const ObjectSamples& samples,
                    const std::vector<perception::PointCorrespondence>& correspondences, const ObjectFrameInput& frame,
                    Track* existing, uint64_t stream) const;
@@ -325,6 +328,8 @@ class ObjectEstimator {
   std::optional<geometry::SE3d> EstimateMotion(const std::vector<perception::PointCorrespondence>& points,
                                                uint64_t stream, std::vector<int>* inliers,
                                                std::vector<double>* inlier_chi2, double* rmse_m) const;
+  // Whether the correspondences fit one rigid motion (EstimateMotion finds one).
+  bool MovesRigidly(const std::vector<perception::PointCorrespondence>& points, uint64_t stream) const;
   // The evidence that the inliers moved as measured (their chi2 under the motion) rather than not at all
   // (the camera's motion T_static): the likelihood ratio of ObjectEstimatorOptions::hold_stationary.
   double MotionLikelihoodRatio(const std::vector<perception::PointCorrespondence>& points,

@@ -638,6 +638,37 @@ TEST(ObjectEstimatorTest, LostObjectIsPredictedAndRefound) {
   }
 }
 
+// A car seen in its second frame without correspondences, 4.5 m (more than its length) from where the
+// motion filter, without a velocity yet, predicts it: its model is out of ICP's reach and the object is lost.
+// Followed from that frame into the next, it moves rigidly and is started again there, where it is; then it
+// is tracked.
+TEST(ObjectEstimatorTest, LostObjectThatMovesRigidlyIsStartedAgain) {
+  const BoxScene scene;
+  const SE3d T_w_c = SE3d();
+  const double x[] = {-5.5, -1.0, 1.5, 4.0};
+  auto pose = [&](int k) { return Yaw(0.0, Vector3d(x[std::max(k, 0)], 0.5, 12.0)); };
+  ObjectEstimator estimator(scene.camera, BoxOptions());
+  for (int k = 0; k < 4; ++k) {
+    const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+    ObjectFrameInput f = k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev);
+    if (k == 1) f.flow = cv::Mat();
+    const auto estimates = estimator.Process(f);
+    ASSERT_EQ(estimates.size(), 1u) << "frame " << k;
+    const ObjectEstimate& e = estimates[0];
+    const ObjectObservation expected[] = {ObjectObservation::kNew, ObjectObservation::kPredicted,
+                                          ObjectObservation::kNew, ObjectObservation::kTracked};
+    EXPECT_EQ(e.observation, expected[k]) << "frame " << k;
+    if (k >= 2) {
+      EXPECT_LT((e.state.T_w_o.translation() - T_w_o.translation()).norm(), 0.3) << "frame " << k;
+    }
+    if (k == 3) {
+      ASSERT_TRUE(e.H_w.has_value());
+      EXPECT_LT((e.H_w->translation() - Vector3d(2.5, 0.0, 0.0)).norm(), 0.01);
+    }
+  }
+}
+
 // ---- Synthetic sequences with exact ground truth, scored with the eval module. ----
 
 struct SequenceScores {
