@@ -167,6 +167,7 @@ Status ObjectEstimatorOptions::Validate() const {
     return Status::Error("need 0 <= stationary_max_lr <= moving_min_lr");
   }
   if (stationary_frames < 1 || moving_frames < 1) return Status::Error("stationary_frames and moving_frames must be >= 1");
+  if (!(max_tilt_deg > 0.0) || max_tilt_deg > 180.0) return Status::Error("max_tilt_deg must be in (0, 180]");
   if (!(max_turn_rate_rad_s > 0.0) || !(max_vehicle_turn_rate_rad_s > 0.0)) {
     return Status::Error("max_turn_rate_rad_s and max_vehicle_turn_rate_rad_s must be > 0");
   }
@@ -753,6 +754,7 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
     track.T_w_b = SE3d(geometry::SO3d(GroundRotation(up_w)), centroid / static_cast<double>(set.raw.size()));
   }
   track.up_b = track.T_w_b.so3().inverse() * up_w;
+  track.up_w = up_w;
   AddToModel(track, p_c, T_w_c);
   track.frames_measured = 1;
   track.filter.Initialize(track.T_w_b, t_ns);
@@ -814,7 +816,7 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
         } else {
           H_w = frame.T_w_c * *T_cur_prev * prev_T_w_c_.inverse();
           if (options_.planar_motion) {
-            H_w = PlanarMotion(*H_w, track.T_w_b.so3() * track.up_b, corr, inliers, prev_T_w_c_, frame.T_w_c);
+            H_w = PlanarMotion(*H_w, track.up_w, corr, inliers, prev_T_w_c_, frame.T_w_c);
           }
         }
         T_w_b_new = *H_w * track.T_w_b;
@@ -826,6 +828,8 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
       if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
         T_w_b_new = frame.T_w_c * T_b_c->inverse();
         observation = ObjectObservation::kRefound;
+        const double tilt = std::acos(std::clamp((T_w_b_new->so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
+        if (options_.planar_motion && tilt > options_.max_tilt_deg * std::numbers::pi / 180.0) T_w_b_new.reset();
         if (track.lost_frames == 0) H_w = *T_w_b_new * track.T_w_b.inverse();
       }
     }

@@ -15,7 +15,8 @@
 //      points in the camera, p_c(k) = T_cur_prev * p_c(k-1), becomes the world motion
 //      H_w = T_w_c(k) * T_cur_prev * T_w_c(k-1)^-1 and is chained onto a body frame b fixed to the object;
 //   3. re-finding: an object without correspondences (lost for a few frames, or no flow) is aligned to its
-//      accumulated points by trimmed point-to-point ICP from the motion filter's prediction. A lost object
+//      accumulated points by trimmed point-to-point ICP from the motion filter's prediction (a pose that
+//      tilts an object on the ground beyond max_tilt_deg is not taken). A lost object
 //      that ICP cannot refind but whose correspondences with the previous frame fit one rigid motion is
 //      started again from this frame (a new object moving fast has no velocity to be predicted by);
 //   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means), with
@@ -106,8 +107,12 @@ struct ObjectEstimatorOptions {
   int refine_iterations = 5;         // Gauss-Newton iterations of RefineRigidMotion per refinement
   int min_inliers = 10;
   // Objects turn about the ground normal only (cars, people): the rotation of each measured motion is
-  // projected onto a yaw about up and its translation refitted. Off for objects that tilt (drones).
+  // projected onto a yaw about up and its translation refitted, and a pose refound by ICP whose up is more
+  // than max_tilt_deg from the ground normal is an ICP failure, not taken (a distant car's few noisy points
+  // let ICP roll its body: synthetic junction, a parked car at 48 m came out 46-78 deg tilted and 4-6 m
+  // tall). Off for objects that tilt (drones).
   bool planar_motion = true;
+  double max_tilt_deg = 5.0;
   double min_inlier_ratio = 0.3;     // of the correspondences
   uint64_t seed = 0;
 
@@ -283,6 +288,7 @@ class ObjectEstimator {
     geometry::SE3d T_b_o;  // the box frame in the body frame
     Eigen::Vector3d size = Eigen::Vector3d::Zero();
     Eigen::Vector3d up_b = Eigen::Vector3d(0, -1, 0);  // ground normal in the body frame
+    Eigen::Vector3d up_w = Eigen::Vector3d(0, -1, 0);  // ground normal in the world (at the first frame)
     Eigen::Vector3d displacement_b = Eigen::Vector3d::Zero();  // summed body-frame translations
     bool heading_from_motion = false;  // the box x axis was set along the motion direction
     bool orientation_fixed = false;

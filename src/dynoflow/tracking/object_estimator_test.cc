@@ -151,6 +151,9 @@ TEST(ObjectEstimatorTest, OptionsValidate) {
   o = ObjectEstimatorOptions();
   o.min_seen_vehicle_side_share = 1.5;
   EXPECT_FALSE(o.Validate().ok());
+  o = ObjectEstimatorOptions();
+  o.max_tilt_deg = 0.0;
+  EXPECT_FALSE(o.Validate().ok());
 }
 
 // A box moved by a known motion, seen by a moving camera: the estimated world motion is that motion, from
@@ -635,6 +638,35 @@ TEST(ObjectEstimatorTest, LostObjectIsPredictedAndRefound) {
     const SE3d err = (T_w_o_est[b] * T_w_o_est[a].inverse()) * (pose(b) * pose(a).inverse()).inverse();
     EXPECT_LT(err.translation().norm(), 0.05) << a << " -> " << b;
     EXPECT_LT(AngleDeg(err), max_deg) << a << " -> " << b;
+  }
+}
+
+// The box of LostObjectIsPredictedAndRefound comes back from behind an occluder rolled by 15 deg about its
+// length: ICP aligns it, but an object on the ground does not tilt, so with planar motion that pose is an ICP
+// failure and the object stays predicted; without, it is refound as it is.
+TEST(ObjectEstimatorTest, RefoundPoseThatTiltsAGroundObjectIsNotTaken) {
+  const BoxScene scene;
+  const SE3d T_w_c = SE3d();
+  auto pose = [](int k) {
+    const SE3d T = Yaw(0.6 + 0.02 * k, Vector3d(-2.0 + 0.25 * k, 0.5, 12.0));
+    return k < 9 ? T : T * SE3d(SO3d::Exp(Vector3d(15.0 * M_PI / 180.0, 0, 0)), Vector3d::Zero());
+  };
+  for (const bool planar : {true, false}) {
+    SCOPED_TRACE(planar ? "planar motion" : "free motion");
+    ObjectEstimatorOptions options = BoxOptions();
+    options.planar_motion = planar;
+    ObjectEstimator estimator(scene.camera, options);
+    for (int k = 0; k < 10; ++k) {
+      const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+      ObjectFrameInput f = k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                  : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev);
+      if (k >= 6 && k <= 8) f.instance_mask.setTo(0);
+      const auto estimates = estimator.Process(f);
+      ASSERT_EQ(estimates.size(), 1u) << "frame " << k;
+      if (k == 9) {
+        EXPECT_EQ(estimates[0].observation, planar ? ObjectObservation::kPredicted : ObjectObservation::kRefound);
+      }
+    }
   }
 }
 
