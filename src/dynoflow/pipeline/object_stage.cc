@@ -169,13 +169,20 @@ std::vector<tracking::PixelTrack> ObjectStage::TrackInstancePoints(const cv::Mat
       guesses.push_back(perception::BoxMotionGuess(points_[i].uv, before->second, now->second, mask.size()));
     }
     const std::vector<flow::FollowResult> refollowed = flow::FollowFromGuesses(prev_grey_, grey, from, guesses, follow);
-    for (size_t k = 0; k < again.size(); ++k) followed[again[k]] = refollowed[k];
+    std::vector<bool> refound(points_.size(), false);
+    for (size_t k = 0; k < again.size(); ++k) {
+      followed[again[k]] = refollowed[k];
+      refound[again[k]] = true;
+    }
     for (size_t i = 0; i < points_.size(); ++i) {
       const InstancePoint& p = points_[i];
       const flow::FollowResult& r = followed[i];
       if (!on_instance(p, r)) continue;
       tracks.push_back({TrackId(p.id), p.uv.cast<double>(), r.uv.cast<double>()});
-      kept.push_back({p.id, p.object, r.uv});
+      // The backend's window holds on to points across frames, and those KLT found again at a border or on a
+      // limb pull its solve (synthetic indoor: 0.12 -> 0.18 m, 0.38 -> 0.75 deg/frame when they were
+      // kept): they serve this frame's motion only.
+      if (!backend_ || !refound[i]) kept.push_back({p.id, p.object, r.uv});
     }
   }
   points_ = std::move(kept);
