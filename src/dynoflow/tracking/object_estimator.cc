@@ -591,13 +591,13 @@ std::optional<SE3d> ObjectEstimator::AlignToModel(const Track& track, const std:
   };
   // A point fits the model within two voxels plus its depth noise.
   auto tolerance = [&](const Vector3d& q_c) {
-    return 2.0 * options_.voxel_size_m + 2.0 * options_.noise.DepthSigma(q_c.z());
+    return 2.0 * track.voxel_m + 2.0 * options_.noise.DepthSigma(q_c.z());
   };
 
   SE3d T_b_c = T_b_c_init;
   for (int it = 0; it < options_.icp_iterations; ++it) {
     const double frac = 1.0 - static_cast<double>(it) / options_.icp_iterations;
-    const double max_d = std::max(options_.icp_max_distance_m * frac, 2.0 * options_.voxel_size_m);
+    const double max_d = std::max(options_.icp_max_distance_m * frac, 2.0 * track.voxel_m);
     nearest(T_b_c);
     std::vector<Vector3d> src, dst;
     for (size_t i = 0; i < query.size(); ++i) {
@@ -649,6 +649,15 @@ ObjectEstimator::BoxPointSet ObjectEstimator::BoxPoints(const Track& track) cons
   return set;
 }
 
+double ObjectEstimator::VoxelSize(io::ObjectClass cls) const {
+  const std::optional<SizePrior> prior = ClassSizePrior(cls);
+  if (!prior) return options_.voxel_size_m;
+  // The three faces of the prior box (all that one view can see of it) within max_model_points voxels.
+  const Vector3d& s = prior->size;
+  const double faces = s.x() * s.y() + s.x() * s.z() + s.y() * s.z();
+  return std::max(options_.voxel_size_m, std::sqrt(faces / options_.max_model_points));
+}
+
 double ObjectEstimator::PullFloor(io::ObjectClass cls) const {
   const auto prior = options_.complete_with_size_prior ? ClassSizePrior(cls) : std::nullopt;
   if (!prior) return options_.voxel_size_m;
@@ -663,14 +672,14 @@ void ObjectEstimator::AddToModel(Track& track, const std::vector<Vector3d>& p_c,
   if (static_cast<int>(track.model.size()) >= options_.max_model_points) {
     // A full model makes room for a sharper view: voxels seen only through more than twice this view's
     // (median) depth noise, and coarser than a voxel, go.
-    const double limit = std::max(2.0 * Median(sigmas), options_.voxel_size_m);
+    const double limit = std::max(2.0 * Median(sigmas), track.voxel_m);
     std::erase_if(track.model, [&](const auto& kv) { return kv.second.sigma > limit; });
   }
   for (size_t i = 0; i < p_c.size(); ++i) {
     const Vector3d p_b = T_b_c * p_c[i];
-    const std::array<int, 3> key{static_cast<int>(std::floor(p_b.x() / options_.voxel_size_m)),
-                                 static_cast<int>(std::floor(p_b.y() / options_.voxel_size_m)),
-                                 static_cast<int>(std::floor(p_b.z() / options_.voxel_size_m))};
+    const std::array<int, 3> key{static_cast<int>(std::floor(p_b.x() / track.voxel_m)),
+                                 static_cast<int>(std::floor(p_b.y() / track.voxel_m)),
+                                 static_cast<int>(std::floor(p_b.z() / track.voxel_m))};
     auto it = track.model.find(key);
     if (it == track.model.end()) {
       if (static_cast<int>(track.model.size()) >= options_.max_model_points) continue;
@@ -733,6 +742,7 @@ ObjectEstimator::Track ObjectEstimator::NewTrack(ObjectId id, io::ObjectClass cl
   Track track;
   track.id = id;
   track.cls = cls;
+  track.voxel_m = VoxelSize(cls);
   track.filter = ObjectMotionFilter(options_.filter);
   const Vector3d up_w = options_.up_w ? *options_.up_w : Vector3d(T_w_c.so3() * Vector3d(0, -1, 0));
   BoxPointSet set;

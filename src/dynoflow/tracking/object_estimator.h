@@ -123,8 +123,13 @@ struct ObjectEstimatorOptions {
   int max_lost_frames = 10;            // frames an object is predicted without measurement before it is dropped
 
   // Object model and box.
-  double voxel_size_m = 0.05;          // accumulated points are merged per voxel (body frame)
-  int max_model_points = 6000;         // voxels; later points only update existing voxels
+  // Accumulated points are merged per voxel (body frame), of voxel_size_m or, for a class whose size prior
+  // would not fit (three faces of the prior box in max_model_points voxels: vans, trucks, buses), coarser.
+  // A full model's later points only update existing voxels: a bus (11 x 3.5 m a side) at 5 cm filled it
+  // with the part of it seen first, and its box crept towards the image border it left by (synthetic
+  // junction seed 1: 4 m ahead of the bus).
+  double voxel_size_m = 0.05;
+  int max_model_points = 6000;
   std::optional<Eigen::Vector3d> up_w;  // unit ground normal (up) in the world; default: the camera's -y axis
   PointCuboidOptions cuboid;
   bool complete_with_size_prior = true;  // extend sides shorter than the class prior away from the camera,
@@ -289,6 +294,7 @@ class ObjectEstimator {
     Eigen::Vector3d size = Eigen::Vector3d::Zero();
     Eigen::Vector3d up_b = Eigen::Vector3d(0, -1, 0);  // ground normal in the body frame
     Eigen::Vector3d up_w = Eigen::Vector3d(0, -1, 0);  // ground normal in the world (at the first frame)
+    double voxel_m = 0.05;  // the model's voxel size (VoxelSize of the class it started with)
     Eigen::Vector3d displacement_b = Eigen::Vector3d::Zero();  // summed body-frame translations
     bool heading_from_motion = false;  // the box x axis was set along the motion direction
     bool orientation_fixed = false;
@@ -375,6 +381,8 @@ class ObjectEstimator {
   // The depth noise up to which points are not pulled: that at which the class prior's shorter ground side
   // is still seen whole (seen_side_max_noise_ratio), at least a voxel.
   double PullFloor(io::ObjectClass cls) const;
+  // The model's voxel size for an object of class `cls` (ObjectEstimatorOptions::voxel_size_m).
+  double VoxelSize(io::ObjectClass cls) const;
   void AddToModel(Track& track, const std::vector<Eigen::Vector3d>& p_c, const geometry::SE3d& T_w_c) const;
   void UpdateBox(Track& track, const geometry::SE3d& T_w_c, ImageCut cut) const;
   Track NewTrack(ObjectId id, io::ObjectClass cls, const std::vector<Eigen::Vector3d>& p_c,

@@ -641,6 +641,38 @@ TEST(ObjectEstimatorTest, LostObjectIsPredictedAndRefound) {
   }
 }
 
+// A bus (12 x 3.4 m side) crosses 10 m in front of the camera, seen a part at a time: its model keeps every
+// part it was seen in (voxels coarse enough for a bus's prior to fit the model), so its points span its
+// length and its box stays on it while it leaves the image.
+TEST(ObjectEstimatorTest, ModelOfABusHoldsAllOfItsSide) {
+  BoxScene scene;
+  scene.size_lwh = Vector3d(12.0, 3.4, 2.5);
+  const SE3d T_w_c = SE3d();
+  auto pose = [](int k) { return Yaw(0.0, Vector3d(-9.0 + 0.7 * k, 0.0, 11.25)); };
+  // At this camera's resolution a frame gives a few hundred samples of the side: a smaller model (1500
+  // voxels) fills as the sequences' 6000 do at theirs.
+  ObjectEstimatorOptions options = BoxOptions();
+  options.max_model_points = 1500;
+  ObjectEstimator estimator(scene.camera, options);
+  ObjectEstimate last;
+  for (int k = 0; k < 24; ++k) {
+    const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+    ObjectFrameInput f = k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev);
+    f.classes[ObjectId(kId)] = io::ObjectClass::kBus;
+    const auto estimates = estimator.Process(f);
+    ASSERT_EQ(estimates.size(), 1u) << "frame " << k;
+    last = estimates[0];
+  }
+  double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+  for (const Vector3d& p : last.state.points_o) {
+    x_min = std::min(x_min, p.x());
+    x_max = std::max(x_max, p.x());
+  }
+  EXPECT_GT(x_max - x_min, 11.5);
+  EXPECT_LT((last.state.T_w_o.translation() - pose(23).translation()).head<2>().norm(), 0.3);
+}
+
 // The box of LostObjectIsPredictedAndRefound comes back from behind an occluder rolled by 15 deg about its
 // length: ICP aligns it, but an object on the ground does not tilt, so with planar motion that pose is an ICP
 // failure and the object stays predicted; without, it is refound as it is.
