@@ -71,6 +71,15 @@ Errors MotionErrors(const std::map<int64_t, Eigen::Vector2f>& before, const Fram
   return e;
 }
 
+// Grey images of a random texture and of the same shifted by t, with a flat (untextured) box over `box`.
+std::pair<cv::Mat, cv::Mat> ShiftedBehindAFlatBox(const cv::Size& size, int seed, const Eigen::Vector2f& t,
+                                                  const cv::Rect& box) {
+  const cv::Mat texture = test::RandomTexture(size.width, size.height, seed);
+  cv::Mat moved = test::Shift(texture, t);
+  moved(box).setTo(128);
+  return {test::ToGrey8(texture), test::ToGrey8(moved)};
+}
+
 bool InBox(const Eigen::Vector2f& p, const cv::Rect& box, float margin = 0) {
   return p.x() >= box.x - margin && p.y() >= box.y - margin && p.x() < box.x + box.width + margin &&
          p.y() < box.y + box.height + margin;
@@ -268,12 +277,8 @@ TEST(FollowFlowTest, RefinesRejectsInconsistentAndLosesAtTheBorder) {
 // now, and loses the one whose guess is at the border.
 TEST(FollowFromGuessesTest, TracksFromTheGuessesRejectsOccludedAndLosesAtTheBorder) {
   const cv::Size size(320, 240);
-  const cv::Mat texture = test::RandomTexture(size.width, size.height, 8);
   const Eigen::Vector2f t(27.3125f, 1.5625f);
-  cv::Mat moved = test::Shift(texture, t);
-  const cv::Rect box(200, 150, 60, 50);
-  moved(box).setTo(128);
-  const cv::Mat prev = test::ToGrey8(texture), cur = test::ToGrey8(moved);
+  const auto [prev, cur] = ShiftedBehindAFlatBox(size, 8, t, cv::Rect(200, 150, 60, 50));
   PointTrackerOptions options;
   const std::vector<Eigen::Vector2f> points = {{40.0f, 40.0f}, {150.0f, 110.0f}, {202.0f, 172.0f}, {120.0f, 60.0f}};
   const Eigen::Vector2f guess_error(3.0f, -2.0f);
@@ -398,16 +403,14 @@ TEST(PointTrackerTest, KltForwardBackwardRejectsOccludedPoints) {
   // A flat box (an untextured occluder) covers part of frame 1: KLT cannot track back out of it, so the
   // points under it end; everywhere else they are tracked.
   const cv::Size size(320, 240);
-  const cv::Mat texture = test::RandomTexture(size.width, size.height, 6);
   const Eigen::Vector2f t(1.1875f, 0.6875f);
-  cv::Mat moved = test::Shift(texture, t);
   const cv::Rect box(100, 70, 120, 100);
-  moved(box).setTo(128);
+  const auto [prev, cur] = ShiftedBehindAFlatBox(size, 6, t, box);
   PointTrackerOptions options;
   options.mode = TemporalMode::kKlt;
   PointTracker tracker(options, Camera(size.width, size.height));
-  const auto before = ById(tracker.Track(test::ToGrey8(texture)));
-  const FrameTracks& after = tracker.Track(test::ToGrey8(moved));
+  const auto before = ById(tracker.Track(prev));
+  const FrameTracks& after = tracker.Track(cur);
   const OcclusionCounts c = CountOcclusion(before, after, t, box, 12.0f, size);
   ASSERT_GT(c.inside, 5);
   EXPECT_EQ(c.survived_inside, 0);
