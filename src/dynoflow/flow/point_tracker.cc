@@ -258,11 +258,9 @@ std::vector<FollowResult> FollowFromGuesses(const cv::Mat& prev, const cv::Mat& 
       y1 = std::max(y1, p.y());
     }
   }
-  const cv::Rect image(cv::Point(0, 0), cur.size());
-  const cv::Rect roi = cv::Rect(cv::Point(static_cast<int>(std::floor(x0)) - margin, static_cast<int>(std::floor(y0)) - margin),
-                                cv::Point(static_cast<int>(std::ceil(x1)) + margin + 1,
-                                          static_cast<int>(std::ceil(y1)) + margin + 1)) &
-                       image;
+  const cv::Point low(static_cast<int>(std::floor(x0)) - margin, static_cast<int>(std::floor(y0)) - margin);
+  const cv::Point high(static_cast<int>(std::ceil(x1)) + margin + 1, static_cast<int>(std::ceil(y1)) + margin + 1);
+  const cv::Rect roi = cv::Rect(low, high) & cv::Rect(cv::Point(0, 0), cur.size());
   if (roi.empty()) return results;
   const cv::Size window(options.klt_window, options.klt_window);
   std::vector<cv::Mat> prev_pyramid, cur_pyramid;

@@ -37,7 +37,8 @@ TEST(InstanceBoxesTest, GuessFollowsTheBoxShiftAndScale) {
 TEST(InstanceBoxesTest, GuessIsAnchoredAtTheSideTheImageDoesNotCut) {
   const cv::Size image(320, 240);
   // Leaving the image at the left, 10 px a frame: its right side moves with it, its width shrinks.
-  const Eigen::Vector2f left = BoxMotionGuess({30.0f, 110.0f}, cv::Rect(0, 100, 50, 20), cv::Rect(0, 100, 40, 20), image);
+  const Eigen::Vector2f left =
+      BoxMotionGuess({30.0f, 110.0f}, cv::Rect(0, 100, 50, 20), cv::Rect(0, 100, 40, 20), image);
   EXPECT_NEAR(left.x(), 20.0f, 1e-4f);
   EXPECT_NEAR(left.y(), 110.0f, 1e-4f);
   // Entering at the right while coming nearer: the height scales (20 -> 30 px about the middle row), the
@@ -47,7 +48,8 @@ TEST(InstanceBoxesTest, GuessIsAnchoredAtTheSideTheImageDoesNotCut) {
   EXPECT_NEAR(right.x(), 295.0f, 1e-4f);
   EXPECT_NEAR(right.y(), 110.0f, 1e-4f);
   // Cut at the top and the bottom: the width scales; cut everywhere: no scale.
-  const Eigen::Vector2f tall = BoxMotionGuess({115.0f, 120.0f}, cv::Rect(100, 0, 20, 240), cv::Rect(90, 0, 40, 240), image);
+  const Eigen::Vector2f tall =
+      BoxMotionGuess({115.0f, 120.0f}, cv::Rect(100, 0, 20, 240), cv::Rect(90, 0, 40, 240), image);
   EXPECT_NEAR(tall.x(), 120.0f, 1e-4f);
   EXPECT_NEAR(tall.y(), 120.0f, 1e-4f);
   const cv::Rect whole(0, 0, 320, 240);

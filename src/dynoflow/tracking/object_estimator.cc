@@ -836,11 +836,13 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
     if (!T_w_b_new) {
       const SE3d T_w_b_pred = track.filter.PredictPose(frame.t_ns);
       if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
-        T_w_b_new = frame.T_w_c * T_b_c->inverse();
-        observation = ObjectObservation::kRefound;
-        const double tilt = std::acos(std::clamp((T_w_b_new->so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
-        if (options_.planar_motion && tilt > options_.max_tilt_deg * std::numbers::pi / 180.0) T_w_b_new.reset();
-        if (track.lost_frames == 0) H_w = *T_w_b_new * track.T_w_b.inverse();
+        const SE3d T_w_b = frame.T_w_c * T_b_c->inverse();
+        const double tilt = std::acos(std::clamp((T_w_b.so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
+        if (!options_.planar_motion || tilt <= options_.max_tilt_deg * std::numbers::pi / 180.0) {
+          T_w_b_new = T_w_b;
+          observation = ObjectObservation::kRefound;
+          if (track.lost_frames == 0) H_w = T_w_b * track.T_w_b.inverse();
+        }
       }
     }
     bool restart_filter = false;
@@ -889,6 +891,8 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
       // again from this frame, as it would be once dropped. A new object that moves fast has no velocity
       // to be predicted by, and a distant one too few points for ICP to hold it to its model.
       existing = nullptr;
+      observation = ObjectObservation::kNew;
+      H_w.reset();
       num_inliers = 0;
       rmse = 0.0;
     }

@@ -726,6 +726,9 @@ TEST(ObjectEstimatorTest, LostObjectThatMovesRigidlyIsStartedAgain) {
     if (k >= 2) {
       EXPECT_LT((e.state.T_w_o.translation() - T_w_o.translation()).norm(), 0.3) << "frame " << k;
     }
+    if (k == 2) {
+      EXPECT_FALSE(e.H_w.has_value());  // a new object has no motion yet
+    }
     if (k == 3) {
       ASSERT_TRUE(e.H_w.has_value());
       EXPECT_LT((e.H_w->translation() - Vector3d(2.5, 0.0, 0.0)).norm(), 0.01);
