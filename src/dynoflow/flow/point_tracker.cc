@@ -25,6 +25,12 @@ cv::TermCriteria KltCriteria(const PointTrackerOptions& options) {
   return cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options.klt_iterations, 0.01);
 }
 
+// Whether uv lies at least `border` pixels inside an image of `cols` x `rows`.
+bool InsideBorder(const Eigen::Vector2f& uv, int cols, int rows, int border) {
+  const float b = static_cast<float>(border);
+  return uv.x() >= b && uv.y() >= b && uv.x() <= cols - 1 - b && uv.y() <= rows - 1 - b;
+}
+
 std::optional<Eigen::Vector2f> LookupFlow(const cv::Mat& flow, const Eigen::Vector2f& p, FlowLookup lookup) {
   return lookup == FlowLookup::kBilinear ? BilinearFlowAt(flow, p) : NearestFlowAt(flow, p);
 }
@@ -150,8 +156,7 @@ void PointTracker::BuildPyramid(const cv::Mat& image, bool with_derivatives, std
 }
 
 bool PointTracker::InsideBorder(const Eigen::Vector2f& uv) const {
-  const float b = static_cast<float>(options_.border);
-  return uv.x() >= b && uv.y() >= b && uv.x() <= left_.width - 1 - b && uv.y() <= left_.height - 1 - b;
+  return flow::InsideBorder(uv, left_.width, left_.height, options_.border);
 }
 
 void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<FollowOutcome>& outcome) const {
@@ -189,10 +194,7 @@ void PointTracker::TrackKlt(std::vector<Eigen::Vector2f>& next, std::vector<Foll
 
 FollowResult FollowFlow(const cv::Mat& prev, const cv::Mat& cur, const Eigen::Vector2f& p, const cv::Mat& flow_fw,
                         const cv::Mat& flow_bw, const PointTrackerOptions& options) {
-  const float b = static_cast<float>(options.border);
-  auto inside = [&](const Eigen::Vector2f& uv) {
-    return uv.x() >= b && uv.y() >= b && uv.x() <= cur.cols - 1 - b && uv.y() <= cur.rows - 1 - b;
-  };
+  auto inside = [&](const Eigen::Vector2f& uv) { return InsideBorder(uv, cur.cols, cur.rows, options.border); };
   const bool refine = options.mode == TemporalMode::kFlowWarpRefine;
   PatchAlignmentOptions align;
   align.max_iterations = options.refine_iterations;
@@ -277,10 +279,7 @@ std::vector<FollowResult> FollowFromGuesses(const cv::Mat& prev, const cv::Mat& 
   std::vector<float> error;
   cv::calcOpticalFlowPyrLK(prev_pyramid, cur_pyramid, from, to, status, error, window, max_level, criteria,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  const float b = static_cast<float>(options.border);
-  auto inside = [&](const Eigen::Vector2f& uv) {
-    return uv.x() >= b && uv.y() >= b && uv.x() <= cur.cols - 1 - b && uv.y() <= cur.rows - 1 - b;
-  };
+  auto inside = [&](const Eigen::Vector2f& uv) { return InsideBorder(uv, cur.cols, cur.rows, options.border); };
   // Only the points that survived the forward pass are tracked back.
   std::vector<size_t> alive;
   std::vector<cv::Point2f> alive_to, back;
