@@ -834,11 +834,18 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
       }
     }
     if (!T_w_b_new) {
+      const bool keep_hold = options_.refound_keeps_hold && track.stationary;
       const SE3d T_w_b_pred = track.filter.PredictPose(frame.t_ns);
       if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
         const SE3d T_w_b = frame.T_w_c * T_b_c->inverse();
         const double tilt = std::acos(std::clamp((T_w_b.so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
-        if (!options_.planar_motion || tilt <= options_.max_tilt_deg * std::numbers::pi / 180.0) {
+        if (keep_hold) {
+          // Its model fits it there: it stays held. ICP on the few or one-faced points of a parked car slides
+          // along it by more than the depth noise, so its pose is no evidence of motion; tracked frames are.
+          T_w_b_new = track.T_w_b;
+          observation = ObjectObservation::kRefound;
+          if (track.lost_frames == 0) H_w = SE3d();
+        } else if (!options_.planar_motion || tilt <= options_.max_tilt_deg * std::numbers::pi / 180.0) {
           T_w_b_new = T_w_b;
           observation = ObjectObservation::kRefound;
           if (track.lost_frames == 0) H_w = T_w_b * track.T_w_b.inverse();

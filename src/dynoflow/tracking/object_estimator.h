@@ -16,7 +16,8 @@
 //      H_w = T_w_c(k) * T_cur_prev * T_w_c(k-1)^-1 and is chained onto a body frame b fixed to the object;
 //   3. re-finding: an object without correspondences (lost for a few frames, or no flow) is aligned to its
 //      accumulated points by trimmed point-to-point ICP from the motion filter's prediction (a pose that
-//      tilts an object on the ground beyond max_tilt_deg is not taken). A lost object
+//      tilts an object on the ground beyond max_tilt_deg is not taken; an object held still stays held,
+//      refound_keeps_hold). A lost object
 //      that ICP cannot refind but whose correspondences with the previous frame fit one rigid motion is
 //      started again from this frame (a new object moving fast has no velocity to be predicted by);
 //   4. box: FitCuboidToPoints on the accumulated body-frame points (information-weighted voxel means), with
@@ -204,6 +205,10 @@ struct ObjectEstimatorOptions {
   // and its tentative frames are written at the held pose. Only an object whose motion was clear once (a
   // ratio above moving_min_lr) takes its heading from its travel.
   bool hold_stationary = true;
+  // A held object that ICP refinds (its points fit its model) stays where it is held, rather than taking
+  // ICP's pose: on a parked car's few, noisy or one-faced points ICP slides along the car by more than the
+  // depth noise. Only tracked frames release it.
+  bool refound_keeps_hold = true;
   double stationary_max_lr = 40.0;
   double moving_min_lr = 100.0;
   int stationary_frames = 2;

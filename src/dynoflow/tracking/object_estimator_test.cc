@@ -546,6 +546,51 @@ TEST(ObjectEstimatorTest, StaticObjectHasZeroVelocity) {
   }
 }
 
+// A parked box held still, then seen without correspondences through noisy depth: ICP refinds it, and it
+// stays where it is held, with no motion (refound_keeps_hold); taking ICP's poses instead moves it by the
+// noise.
+TEST(ObjectEstimatorTest, HeldObjectThatIcpRefindsStaysHeld) {
+  const BoxScene scene;
+  const SE3d T_w_o = Yaw(0.3, Vector3d(2.0, 0.5, 14.0));
+  const auto run = [&](bool keep_hold) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.refound_keeps_hold = keep_hold;
+    ObjectEstimator estimator(scene.camera, o);
+    std::mt19937 rng(7);
+    SE3d T_w_c_prev;
+    std::optional<SE3d> held;
+    double max_moved = 0.0;
+    for (int k = 0; k < 8; ++k) {
+      const SE3d T_w_c = Yaw(-0.01 * k, Vector3d(0.0, 0.0, 0.4 * k));
+      // Flow (correspondences) in frames 1-3, none from frame 4 on.
+      ObjectFrameInput f = k == 0 || k >= 4 ? scene.Render(k * kDt, T_w_c, T_w_o)
+                                            : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c_prev, &T_w_o);
+      if (k >= 4) AddDepthNoise(f, o.noise, 1.0, rng);
+      T_w_c_prev = T_w_c;
+      const auto estimates = estimator.Process(f);
+      EXPECT_EQ(estimates.size(), 1u) << "frame " << k;
+      if (estimates.size() != 1u) return max_moved;
+      const ObjectEstimate& e = estimates[0];
+      if (k == 3) {
+        EXPECT_TRUE(e.stationary);
+        held = e.T_w_b;
+      }
+      if (k < 4) continue;
+      EXPECT_EQ(e.observation, ObjectObservation::kRefound) << "frame " << k;
+      EXPECT_TRUE(e.H_w.has_value()) << "frame " << k;
+      if (e.H_w) max_moved = std::max(max_moved, e.H_w->translation().norm());
+      if (keep_hold) {
+        // The body stays; its box may still be refined in it.
+        EXPECT_TRUE(e.stationary) << "frame " << k;
+        EXPECT_LT((e.T_w_b.translation() - held->translation()).norm(), 1e-3) << "frame " << k;
+      }
+    }
+    return max_moved;
+  };
+  EXPECT_EQ(run(true), 0.0);
+  EXPECT_GT(run(false), 1e-3);
+}
+
 // A car that drives, stops for six frames and drives on is held still only while it stands: from its second
 // still frame until the second frame it moves again (the first of those is still held), and its motion is
 // measured whenever it is not held.
