@@ -168,9 +168,11 @@ struct ObjectEstimatorOptions {
   // Once confirmed, the box centre moves towards its refit by at most the larger of max_centre_shift_m and
   // centre_shift_fraction of the way per frame: refinements do not read as motion, and a box fitted to a
   // distant view still converges within tens of frames when the view sharpens (synthetic driving 150
-  // frames, 0.02 m alone against with 0.1: IDF1 0.47 against 0.59).
+  // frames, 0.02 m alone against with 0.1: IDF1 0.47 against 0.59). A parked car's box converging from a
+  // view at 40 m moves 2-7 cm a frame; at 0.05 rather than 0.1 the seven stereo rows of docs/RESULTS.md
+  // move 0.026-0.047 m/frame against 0.033-0.049, their centres within 0.025 m of what they were.
   double max_centre_shift_m = 0.02;
-  double centre_shift_fraction = 0.1;
+  double centre_shift_fraction = 0.05;
 
   // Velocities and smoothing.
   ObjectMotionFilterOptions filter;
