@@ -326,6 +326,34 @@ TEST(ObjectEstimatorTest, ParkedAndDrivingCarsGetTheirYaw) {
             1.0);
 }
 
+// The heading follows the travel only once a tracked frame showed the motion clearly (a likelihood ratio
+// above moving_min_lr): a box sliding sideways at 0.3 m a frame turns its x axis to its travel; with the
+// evidence threshold out of reach its x axis stays along its longer side.
+TEST(ObjectEstimatorTest, HeadingFollowsTheTravelOnlyOnceTheMotionWasClear) {
+  const BoxScene scene;
+  const SE3d T_w_c;
+  const auto pose = [](int k) { return Yaw(0.0, Vector3d(-1.0, 0.5, 12.0 - 0.3 * k)); };  // along -z: sideways
+  const auto x_axis_along_travel = [&](double moving_min_lr) {
+    ObjectEstimatorOptions o = BoxOptions();
+    o.moving_min_lr = moving_min_lr;
+    ObjectEstimator estimator(scene.camera, o);
+    std::optional<bool> along;
+    for (int k = 0; k < 8; ++k) {
+      const SE3d T_w_o = pose(k), T_w_o_prev = pose(k - 1);
+      const auto e = estimator.Process(k == 0 ? scene.Render(0, T_w_c, T_w_o)
+                                              : scene.Render(k * kDt, T_w_c, T_w_o, &T_w_c, &T_w_o_prev));
+      EXPECT_EQ(e.size(), 1u) << "frame " << k;
+      if (e.size() != 1u) return along;
+      EXPECT_FALSE(e[0].stationary) << "frame " << k;
+      const Vector3d x_w = e[0].state.T_w_o.so3() * Vector3d::UnitX();
+      along = std::abs(x_w.z()) > std::abs(x_w.x());
+    }
+    return along;
+  };
+  EXPECT_EQ(x_axis_along_travel(ObjectEstimatorOptions().moving_min_lr), std::optional<bool>(true));
+  EXPECT_EQ(x_axis_along_travel(1e12), std::optional<bool>(false));
+}
+
 // A car whose lower half is hidden by a nearer object: it goes on behind the occluder, and its height is
 // grown to the class prior beyond the occluded edge. An instance that only touches it from behind hides
 // nothing.
