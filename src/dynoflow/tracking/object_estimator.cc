@@ -837,18 +837,18 @@ ObjectEstimator::Measured ObjectEstimator::Measure(ObjectId id, const ObjectSamp
       const bool keep_hold = options_.refound_keeps_hold && track.stationary;
       const SE3d T_w_b_pred = track.filter.PredictPose(frame.t_ns);
       if (const auto T_b_c = AlignToModel(track, p_c, T_w_b_pred.inverse() * frame.T_w_c, &num_inliers, &rmse)) {
-        const SE3d T_w_b = frame.T_w_c * T_b_c->inverse();
-        const double tilt = std::acos(std::clamp((T_w_b.so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
-        if (keep_hold) {
-          // Its model fits it there: it stays held. ICP on the few or one-faced points of a parked car slides
-          // along it by more than the depth noise, so its pose is no evidence of motion; tracked frames are.
-          T_w_b_new = track.T_w_b;
-          observation = ObjectObservation::kRefound;
-          if (track.lost_frames == 0) H_w = SE3d();
-        } else if (!options_.planar_motion || tilt <= options_.max_tilt_deg * std::numbers::pi / 180.0) {
+        // A held object that its model fits stays held: ICP on the few or one-faced points of a parked car
+        // slides along it by more than the depth noise, so its pose is no evidence of motion; tracked frames
+        // are. Any other refound pose must keep an object on the ground upright.
+        const SE3d T_w_b = keep_hold ? track.T_w_b : frame.T_w_c * T_b_c->inverse();
+        const auto upright = [&] {
+          const double tilt = std::acos(std::clamp((T_w_b.so3() * track.up_b).dot(track.up_w), -1.0, 1.0));
+          return !options_.planar_motion || tilt <= options_.max_tilt_deg * std::numbers::pi / 180.0;
+        };
+        if (keep_hold || upright()) {
           T_w_b_new = T_w_b;
           observation = ObjectObservation::kRefound;
-          if (track.lost_frames == 0) H_w = T_w_b * track.T_w_b.inverse();
+          if (track.lost_frames == 0) H_w = keep_hold ? SE3d() : T_w_b * track.T_w_b.inverse();
         }
       }
     }
